@@ -35,7 +35,7 @@ class LoopView:
     inbox_messages: np.ndarray
 
     @classmethod
-    def from_engine(cls, engine) -> LoopView:  # noqa: ANN001 - avoid an import cycle
+    def from_engine(cls, engine) -> LoopView:
         """Zero-copy view of a :class:`swarm_ta_env.SwarmEngine` after ``begin_tick``."""
         return cls(engine.state.fires, engine.genomes, engine.pi, engine.msg_y, engine.msg_rho,
                    engine.inbox_count, engine.inbox_messages)

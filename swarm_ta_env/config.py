@@ -117,12 +117,12 @@ class WorldConfig:
     @property
     def n_ticks(self) -> int:
         """Ticks per episode."""
-        return max(1, int(round(self.duration_s / self.dt_s)))
+        return max(1, round(self.duration_s / self.dt_s))
 
     @property
     def control_period_ticks(self) -> int:
         """Ticks per loop in sync mode."""
-        return int(round(self.control_period_s / self.dt_s))
+        return round(self.control_period_s / self.dt_s)
 
     @property
     def resolved_inbox_capacity(self) -> int:
@@ -131,7 +131,7 @@ class WorldConfig:
             return int(self.inbox_capacity)
         area_frac = min(1.0, math.pi * self.comm_range_m**2 / self.arena_side_m**2)
         expected = (self.n_robots - 1) * area_frac
-        return max(1, min(self.n_robots - 1, int(math.ceil(3 * expected + 16))))
+        return max(1, min(self.n_robots - 1, math.ceil(3 * expected + 16)))
 
     def replace(self, **changes: Any) -> WorldConfig:
         """A copy with some fields changed (validated again)."""

@@ -50,7 +50,7 @@ def build_params(world: WorldConfig, scenario: Scenario, w: float) -> np.ndarray
     P[L.P_NOISE] = scenario.noise_std
     P[L.P_W] = w
     reach = max(world.comm_range_m, world.sense_range_m)
-    max_cells = 2 * int(math.ceil(math.sqrt(world.n_robots))) + 1
+    max_cells = 2 * math.ceil(math.sqrt(world.n_robots)) + 1
     ncx = max_cells if reach <= 0 else int(min(max(1, math.floor(world.arena_side_m / reach)), max_cells))
     P[L.P_NCX] = ncx
     P[L.P_CELL_W] = world.arena_side_m / ncx
@@ -228,6 +228,13 @@ class SwarmEngine:
 
     def _g(self, x: np.ndarray) -> np.ndarray:
         return np.asarray(self.scenario.g(np.asarray(x, dtype=np.float64)), dtype=np.float64)
+
+    def mark_ticks_run(self, tick: int) -> None:
+        """Tell the engine that an external fused kernel (see :mod:`agents.loop`) has run the
+        episode up to ``tick`` on its arrays."""
+        if self._in_tick or not self._ready or not self.tick <= tick <= self.n_ticks:
+            raise RuntimeError(f"cannot mark ticks run up to {tick} from tick {self.tick}")
+        self.tick = int(tick)
 
     @property
     def done(self) -> bool:

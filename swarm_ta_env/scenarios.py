@@ -130,7 +130,10 @@ class Scenario:
 
     def with_noise(self, noise_std: float) -> Scenario:
         """The same landscape with another measurement-noise std."""
-        suffix = "" if noise_std == 0 else "_noisy" if noise_std == PAPER_NOISE_STD else f"_noise{noise_std:g}"
+        if noise_std == 0:
+            suffix = ""
+        else:
+            suffix = "_noisy" if noise_std == PAPER_NOISE_STD else f"_noise{noise_std:g}"
         base = self.name.removesuffix("_noisy")
         return Scenario(base + suffix, self.f, self.g, float(noise_std), self.description,
                         self.reconstructed, self.g_optimum)

@@ -1,0 +1,226 @@
+"""The one common loop: run any policy for a list of seeds, one metrics row per run.
+
+Three paths, chosen by ``path``; all give identical numbers for the same seeds (tested):
+- ``"fused"``: rule-based policy on a compiled scenario; the whole episode runs inside one
+  parallel compiled kernel that calls the same per-environment engine and policy functions
+  (the fast path, used by the benchmark runner);
+- ``"engine"``: tick by tick on the batched :class:`SwarmEngine`, any :class:`Policy`;
+- ``"pettingzoo"``: one environment at a time through ``swarm_task_allocation_v0``, the
+  policy reading only the PettingZoo observations.
+``"auto"`` picks fused when it can, else engine.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Iterable, Sequence
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+from numba import njit, prange
+
+from agents.base import LoopView, Policy
+from agents.registry import make_policy
+from agents.rule_based import RuleBasedPolicy, act_env
+from swarm_ta_env import kernels as K
+from swarm_ta_env import layout as L
+from swarm_ta_env.config import WorldConfig, check_choice, check_range
+from swarm_ta_env.engine import SwarmEngine
+from swarm_ta_env.metrics import METRIC_NAMES
+from swarm_ta_env.scenarios import Scenario, make_scenario
+
+PATHS = ("auto", "fused", "engine", "pettingzoo")
+SUMMARY_METRICS = (*METRIC_NAMES, "optimality_gap")
+
+
+@njit(cache=True, parallel=True)
+def _fused_episode(robots, P, tick0, n_ticks, fires, rng, cell_start, cell_items, cell_of,
+                   inbox_n, inbox_src, inbox_msg, last_bcast, has_bcast, buf, ftab, gtab, metrics,
+                   series, traj, prm, ps, prng, out):
+    for b in prange(robots.shape[0]):
+        R = robots[b]
+        for k in range(tick0, n_ticks):
+            K.begin_tick_env(R, P, k, fires[b], rng[b], cell_start[b], cell_items[b], cell_of[b],
+                             inbox_n[b], inbox_src[b], inbox_msg[b], last_bcast[b], has_bcast[b],
+                             buf[b], ftab, gtab, True, metrics[b])
+            act_env(prm, fires[b], R[L.GENOME], R[L.PI], R[L.MSG_Y], R[L.MSG_RHO], inbox_n[b],
+                    inbox_msg[b], ps[b], prng[b], out[b, 0], out[b, 1], out[b, 2])
+            K.apply_env(R, fires[b], out[b, 0], out[b, 1], out[b, 2], inbox_n[b], ftab, True)
+            K.record_env(R, P, gtab, True, 0.0, k + 1, metrics[b], series[b], traj[b])
+
+
+def run_fused(engine: SwarmEngine, policy: RuleBasedPolicy) -> None:
+    """Run a reset engine and policy to the end of the episode in one compiled kernel."""
+    if not engine.compiled:
+        raise ValueError("the fused path needs a scenario whose f and g are GaussianMixture objects")
+    s = engine.state
+    out = np.zeros((engine.n_envs, 3, engine.n_robots))
+    _fused_episode(s.robots, engine.params, engine.tick, engine.n_ticks, s.fires, s.rng,
+                   s.cell_start, s.cell_items, s.cell_of, s.inbox_n, s.inbox_src, s.inbox_msg,
+                   s.last_bcast, s.has_bcast, s.buf, engine.ftab, engine.gtab, s.metrics, s.series,
+                   s.traj, policy.params, policy.state, policy.rng, out)
+    engine.mark_ticks_run(engine.n_ticks)
+
+
+def run_engine(engine: SwarmEngine, policy: Policy) -> None:
+    """Run a reset engine to the end, calling ``policy.act`` every tick."""
+    view = LoopView.from_engine(engine)
+    while not engine.done:
+        engine.begin_tick()
+        engine.end_tick(*policy.act(view))
+
+
+@dataclass
+class EpisodeResults:
+    """Results of a list of runs: one entry per seed.
+
+    config: the run settings (world fields, scenario, noise_std, w, algorithm and its params);
+    metrics: name -> float64[n_runs] (SPEC section 5 metrics and diagnostics);
+    series: float64[n_runs, 4, T] of F, L, G, xbar per tick (when recorded);
+    genomes: float64[n_runs, T, N] trajectories (when recorded).
+    """
+
+    config: dict[str, Any]
+    seeds: list[int]
+    metrics: dict[str, np.ndarray]
+    series: np.ndarray | None = None
+    genomes: np.ndarray | None = None
+    times_s: np.ndarray = field(default_factory=lambda: np.zeros(0))
+
+    def rows(self) -> list[dict[str, Any]]:
+        """One dict per run: seed, every metric, every config field."""
+        return [{"seed": s, **{k: float(v[i]) for k, v in self.metrics.items()}, **self.config}
+                for i, s in enumerate(self.seeds)]
+
+    def summary(self) -> dict[str, dict[str, float]]:
+        """Mean and 95% t confidence interval of each SPEC metric over the runs."""
+        return {k: mean_ci(self.metrics[k]) for k in SUMMARY_METRICS if k in self.metrics}
+
+
+def mean_ci(values: np.ndarray, level: float = 0.95) -> dict[str, float]:
+    """Mean with a two-sided Student-t confidence interval (NaN width for a single run)."""
+    from scipy import stats
+
+    v = np.asarray(values, dtype=np.float64)
+    mean = float(v.mean())
+    if v.size < 2:
+        return {"mean": mean, "ci_low": math.nan, "ci_high": math.nan}
+    half = float(stats.t.ppf(0.5 + level / 2, v.size - 1) * v.std(ddof=1) / math.sqrt(v.size))
+    return {"mean": mean, "ci_low": mean - half, "ci_high": mean + half}
+
+
+def _seed_list(seeds: int | Iterable[int], seed_offset: int) -> list[int]:
+    if isinstance(seeds, (int, np.integer)):
+        check_range("seeds", int(seeds), 1, integer=True)
+        return list(range(seed_offset, seed_offset + int(seeds)))
+    out = [int(s) for s in seeds]
+    if not out:
+        raise ValueError("seeds must name at least one seed")
+    return out
+
+
+def run_episodes(algorithm: str | Policy, scenario: str | Scenario = "scenario1", w: float = 0.5,
+                 seeds: int | Sequence[int] = 20, world: WorldConfig | None = None, *,
+                 seed_offset: int = 0, policy_kwargs: dict[str, Any] | None = None,
+                 path: str = "auto", batch_size: int = 512, record_series: bool = False,
+                 record_genomes: bool = False, optimality_gap: bool = True,
+                 progress: bool = False) -> EpisodeResults:
+    """Run ``algorithm`` on ``scenario`` at weight ``w`` for each seed and collect metrics.
+
+    Args:
+        algorithm: a policy name (see :func:`agents.registry.make_policy`) or a Policy.
+        scenario: name or Scenario. w: weight of g, in [0, 1].
+        seeds: a count K (seeds seed_offset .. seed_offset + K - 1) or explicit seeds.
+        world: the world (default :class:`WorldConfig`()).
+        policy_kwargs: options of the policy (e.g. ``{"sigma_exp": 0.05}``).
+        path: "auto", "fused", "engine" or "pettingzoo" (see the module docstring).
+        batch_size: environments stepped together (memory ~ batch_size x N x inbox slots).
+        record_series / record_genomes: keep F, L, G, xbar and every genome per tick.
+        optimality_gap: add F*(w) - peak_total using the cached exact Pareto front.
+        progress: show a tqdm bar over batches.
+    """
+    check_choice("path", path, PATHS)
+    check_range("batch_size", batch_size, 1, integer=True)
+    world = world if world is not None else WorldConfig()
+    scen = make_scenario(scenario)
+    seed_list = _seed_list(seeds, seed_offset)
+    policy = make_policy(algorithm, **(policy_kwargs or {}))
+    fusable = isinstance(policy, RuleBasedPolicy) and scen.compiled
+    if path == "auto":
+        path = "fused" if fusable else "engine"
+    if path == "fused" and not fusable:
+        raise ValueError("path 'fused' needs a rule-based policy and a GaussianMixture scenario")
+    chunks = [seed_list[i:i + batch_size] for i in range(0, len(seed_list), batch_size)]
+    if path == "pettingzoo":
+        chunks = [[s] for s in seed_list]
+    parts: list[tuple[dict[str, np.ndarray], np.ndarray | None, np.ndarray | None]] = []
+    engine: SwarmEngine | None = None
+    iterator: Iterable[list[int]] = chunks
+    if progress:
+        from tqdm import tqdm
+
+        iterator = tqdm(chunks, desc=f"{policy.name} w={w:g}", unit="batch")
+    for chunk in iterator:
+        if path == "pettingzoo":
+            engine = _run_pettingzoo(policy, scen, w, world, chunk[0], record_series, record_genomes)
+        else:
+            if engine is None or engine.n_envs != len(chunk):
+                engine = SwarmEngine(world, scen, w, len(chunk), record_series=record_series,
+                                     record_genomes=record_genomes)
+            engine.reset(chunk)
+            policy.reset(engine.n_envs, engine.n_robots, chunk)
+            if path == "fused":
+                run_fused(engine, policy)  # type: ignore[arg-type]
+            else:
+                run_engine(engine, policy)
+        parts.append((engine.episode_metrics(),
+                      engine.state.series.copy() if record_series else None,
+                      engine.state.traj.copy() if record_genomes else None))
+    assert engine is not None
+    metrics = {k: np.concatenate([p[0][k] for p in parts]) for k in parts[0][0]}
+    if optimality_gap:
+        _add_optimality_gap(metrics, scen, w, world.n_robots)
+    describe = getattr(policy, "describe", lambda: {"algorithm": policy.name})
+    config = {**engine.config_dict(), **describe()}
+    return EpisodeResults(
+        config=config, seeds=seed_list, metrics=metrics,
+        series=np.concatenate([p[1] for p in parts]) if record_series else None,
+        genomes=np.concatenate([p[2] for p in parts]) if record_genomes else None,
+        times_s=np.arange(world.n_ticks + 1) * world.dt_s)
+
+
+def _add_optimality_gap(metrics: dict[str, np.ndarray], scen: Scenario, w: float, n: int) -> None:
+    try:
+        from swarm_ta_env.pareto import best_total
+    except ImportError:  # the Pareto module is optional at this layer
+        return
+    metrics["optimality_gap"] = float(best_total(scen, w, n_robots=n)) - metrics["peak_total"]
+
+
+def view_from_observations(obs: dict[str, np.ndarray], agents: Sequence[str]) -> LoopView:
+    """A batch-of-one :class:`LoopView` rebuilt from PettingZoo observations alone
+    (layout of :func:`swarm_ta_env.swarm_task_allocation_v0.decode_observation`)."""
+    rows = np.stack([obs[a] for a in agents])
+    n = len(agents)
+    inbox = rows[:, 6:].reshape(n, max(n - 1, 0), 5)[:, :, :4]
+    return LoopView(fires=(rows[:, 4] > 0.5)[None], genomes=rows[None, :, 0].copy(),
+                    pi=rows[None, :, 1].copy(), msg_y=rows[None, :, 2].copy(),
+                    msg_rho=rows[None, :, 3].copy(), inbox_count=rows[None, :, 5].astype(np.int32),
+                    inbox_messages=np.ascontiguousarray(inbox[None]))
+
+
+def _run_pettingzoo(policy: Policy, scen: Scenario, w: float, world: WorldConfig, seed: int,
+                    record_series: bool, record_genomes: bool) -> SwarmEngine:
+    from swarm_ta_env.swarm_task_allocation_v0 import parallel_env
+
+    env = parallel_env(world=world, scenario=scen, w=w, record_series=record_series,
+                       record_genomes=record_genomes)
+    obs, _ = env.reset(seed=seed)
+    agents = list(env.possible_agents)
+    policy.reset(1, len(agents), [seed])
+    while env.agents:
+        x, y, rho = policy.act(view_from_observations(obs, agents))
+        actions = {a: np.array([x[0, i], y[0, i], rho[0, i]]) for i, a in enumerate(agents)}
+        obs, _, _, _, _ = env.step(actions)
+    return env.unwrapped.engine

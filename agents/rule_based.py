@@ -1,0 +1,249 @@
+"""The paper's Algorithms 1-4 (and two sanity baselines) as compiled, batched policies.
+
+``act_env`` is the one implementation of every decision rule; it runs on one environment's
+firing robots, reading their inbox, and is used both by :class:`RuleBasedPolicy.act` (any
+engine loop, the PettingZoo env) and by the fused runner of :mod:`agents.loop`.
+
+Readings fixed by SPEC section 4:
+- "N(c, s^2) restricted to [a, b]" is the normal truncated to [a, b] (``mutation="truncated"``)
+  or, as an option, clipped to it (``mutation="clip"``);
+- affinity EE copies argmax_m Pi_m exp(-|x_n - x_m| / affinity_scale) among neighbours, when
+  the raw max Pi_m beats Pi_n;
+- bi-objective EE: state-0 truncation intervals are relative to the value sampled around;
+  y_Mode over the inbox's y and the robot's own, a tie goes to its own y; on the first
+  state-1 loop Delta_fitness = 0; lines 27-30 compare the neighbours' broadcast rho_m with the
+  rho_n just computed; the candidate set uses y_n after lines 27-30 and is drawn uniformly.
+Ties in an argmax go to the earliest inbox slot (order of first arrival).
+
+Policy random draws (the policy's own stream, one word each), per firing robot in index
+order: one per mutation (Alg. 1-3; Alg. 4 state 0), one per random candidate choice
+(Alg. 4 state 1 with a non-empty candidate set), one per new genome of ``random``.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+
+import numpy as np
+from numba import njit, prange
+
+from agents.base import LoopView, Policy
+from swarm_ta_env import layout as L
+from swarm_ta_env.config import check_choice, check_range
+from swarm_ta_env.rng import randint, seed_states, truncated_normal, uniform_open
+
+# policy codes (one explicit table, see CODES)
+STATIC, RANDOM, IRW, BASELINE_EE, AFFINITY_EE, BIOBJECTIVE_EE = 0, 1, 2, 3, 4, 5
+CODES: dict[str, int] = {
+    "static": STATIC,
+    "random": RANDOM,
+    "individual_random_walk": IRW,
+    "baseline_ee": BASELINE_EE,
+    "affinity_ee": AFFINITY_EE,
+    "biobjective_ee": BIOBJECTIVE_EE,
+}
+# paper Table 2
+DEFAULT_SIGMA_EXP: dict[str, float] = {
+    "static": 0.0, "random": 0.0, "individual_random_walk": 0.05, "baseline_ee": 0.02,
+    "affinity_ee": 0.02, "biobjective_ee": 0.02,
+}
+MUTATIONS = ("truncated", "clip")
+
+# per-robot policy state ps[b, FIELD, n]
+PS_XPRIME = 0  # x'_n
+PS_PIPRIME = 1  # Pi'_n
+PS_STATE = 2  # state_n of Alg. 4 (0 or 1)
+PS_PIMEAN_PRIME = 3  # Pi'_mean of Alg. 4
+N_PS = 4
+# parameters prm[...]
+PR_CODE, PR_SIGMA, PR_CLIP, PR_AFFINITY = 0, 1, 2, 3
+N_PR = 4
+
+
+@njit(cache=True)
+def reset_policy_state(ps: np.ndarray) -> None:
+    """x' = 0, Pi' = -inf, state = 0, Pi'_mean = -inf (Alg. 1 and 4 initialisations)."""
+    for i in range(ps.shape[1]):
+        ps[PS_XPRIME, i] = 0.0
+        ps[PS_PIPRIME, i] = -math.inf
+        ps[PS_STATE, i] = 0.0
+        ps[PS_PIMEAN_PRIME, i] = -math.inf
+
+
+@njit(cache=True)
+def act_env(prm: np.ndarray, fires: np.ndarray, x: np.ndarray, pi: np.ndarray, y: np.ndarray,
+            rho: np.ndarray, inbox_n: np.ndarray, inbox: np.ndarray, ps: np.ndarray,
+            rng: np.ndarray, out_x: np.ndarray, out_y: np.ndarray, out_rho: np.ndarray) -> None:
+    """Decide (x, y, rho) for the firing robots of one environment (arrays over its N robots;
+    ``inbox`` is float64[N, C, 4] of (x, Pi, y, rho))."""
+    code = int(prm[PR_CODE])
+    sigma = prm[PR_SIGMA]
+    clip = prm[PR_CLIP] != 0.0
+    scale = prm[PR_AFFINITY]
+    for i in range(x.shape[0]):
+        out_x[i] = x[i]
+        out_y[i] = y[i]
+        out_rho[i] = rho[i]
+        if not fires[i] or code == STATIC:
+            continue
+        if code == RANDOM:
+            out_x[i] = uniform_open(rng)
+        elif code == IRW:
+            if pi[i] >= ps[PS_PIPRIME, i]:
+                ps[PS_XPRIME, i] = x[i]
+                ps[PS_PIPRIME, i] = pi[i]
+                c = x[i]
+            else:
+                c = ps[PS_XPRIME, i]
+            out_x[i] = truncated_normal(rng, c, sigma, 0.0, 1.0, clip)
+        elif code == BASELINE_EE or code == AFFINITY_EE:
+            c = x[i]
+            m = inbox_n[i]
+            if m > 0:
+                best = 0
+                for s in range(1, m):
+                    if inbox[i, s, L.M_PI] > inbox[i, best, L.M_PI]:
+                        best = s
+                if inbox[i, best, L.M_PI] > pi[i]:
+                    if code == AFFINITY_EE:
+                        best = 0
+                        score = inbox[i, 0, L.M_PI] * math.exp(-abs(x[i] - inbox[i, 0, L.M_X]) / scale)
+                        for s in range(1, m):
+                            v = inbox[i, s, L.M_PI] * math.exp(-abs(x[i] - inbox[i, s, L.M_X]) / scale)
+                            if v > score:
+                                score = v
+                                best = s
+                    c = inbox[i, best, L.M_X]
+            out_x[i] = truncated_normal(rng, c, sigma, 0.0, 1.0, clip)
+        else:
+            _biobjective_env(i, sigma, clip, x, pi, y, inbox_n, inbox, ps, rng, out_x, out_y, out_rho)
+
+
+@njit(cache=True)
+def _biobjective_env(i, sigma, clip, x, pi, y, inbox_n, inbox, ps, rng, out_x, out_y, out_rho):
+    """Algorithm 4 for firing robot ``i``."""
+    yi = y[i]
+    if ps[PS_STATE, i] == 0.0:
+        if pi[i] >= ps[PS_PIPRIME, i]:
+            ps[PS_XPRIME, i] = x[i]
+            ps[PS_PIPRIME, i] = pi[i]
+            c = x[i]
+        else:
+            c = ps[PS_XPRIME, i]
+        if yi < 0.0:
+            out_x[i] = truncated_normal(rng, c, sigma, 0.0, c, clip)
+        else:
+            out_x[i] = truncated_normal(rng, c, sigma, c, 1.0, clip)
+        ps[PS_STATE, i] = 1.0
+        return
+    m = inbox_n[i]
+    plus = 1 if yi > 0.0 else 0
+    minus = 1 - plus
+    total_pi = pi[i]
+    for s in range(m):
+        if inbox[i, s, L.M_Y] > 0.0:
+            plus += 1
+        else:
+            minus += 1
+        total_pi += inbox[i, s, L.M_PI]
+    y_mode = 1.0 if plus > minus else (-1.0 if minus > plus else yi)
+    pi_mean = total_pi / (m + 1)
+    prev = ps[PS_PIMEAN_PRIME, i]
+    delta = 0.0 if prev == -math.inf else pi_mean - prev
+    rho_i = delta * yi * y_mode * m
+    ps[PS_PIMEAN_PRIME, i] = pi_mean
+    if m > 0:
+        best = 0
+        for s in range(1, m):
+            if inbox[i, s, L.M_RHO] > inbox[i, best, L.M_RHO]:
+                best = s
+        if inbox[i, best, L.M_RHO] > rho_i:
+            yi = 1.0 if inbox[i, best, L.M_Y] > 0.0 else -1.0
+    if delta < 0.0 and yi == y_mode:
+        yi = -yi
+    k = 0
+    for s in range(m):
+        xm = inbox[i, s, L.M_X]
+        if (yi < 0.0 and xm < x[i]) or (yi > 0.0 and xm > x[i]):
+            k += 1
+    if k > 0:
+        ps[PS_XPRIME, i] = x[i]
+        ps[PS_PIPRIME, i] = pi[i]
+        pick = randint(rng, k)
+        for s in range(m):
+            xm = inbox[i, s, L.M_X]
+            if (yi < 0.0 and xm < x[i]) or (yi > 0.0 and xm > x[i]):
+                if pick == 0:
+                    out_x[i] = xm
+                    break
+                pick -= 1
+    out_y[i] = yi
+    out_rho[i] = rho_i
+    ps[PS_STATE, i] = 0.0
+
+
+@njit(cache=True, parallel=True)
+def act_batch(prm, fires, x, pi, y, rho, inbox_n, inbox, ps, rng, out_x, out_y, out_rho):
+    for b in prange(x.shape[0]):
+        act_env(prm, fires[b], x[b], pi[b], y[b], rho[b], inbox_n[b], inbox[b], ps[b], rng[b],
+                out_x[b], out_y[b], out_rho[b])
+
+
+@njit(cache=True, parallel=True)
+def reset_batch(ps):
+    for b in prange(ps.shape[0]):
+        reset_policy_state(ps[b])
+
+
+class RuleBasedPolicy(Policy):
+    """One of the paper's algorithms (or a sanity baseline), batched and compiled.
+
+    Args:
+        name: a key of :data:`CODES`.
+        sigma_exp: mutation std (genome units); default from the paper's Table 2.
+        mutation: ``"truncated"`` (default) or ``"clip"``.
+        affinity_scale: the genome distance scale of the affinity factor (affinity EE only);
+            the paper's formula is scale 1.
+    """
+
+    def __init__(self, name: str, sigma_exp: float | None = None, mutation: str = "truncated",
+                 affinity_scale: float = 1.0) -> None:
+        check_choice("algorithm", name, tuple(CODES))
+        check_choice("mutation", mutation, MUTATIONS)
+        sigma = DEFAULT_SIGMA_EXP[name] if sigma_exp is None else sigma_exp
+        if name in ("static", "random"):
+            check_range("sigma_exp", sigma, 0)
+        else:
+            check_range("sigma_exp", sigma, 0, lo_open=True)
+        check_range("affinity_scale", affinity_scale, 0, lo_open=True)
+        self.name = name
+        self.sigma_exp = float(sigma)
+        self.mutation = mutation
+        self.affinity_scale = float(affinity_scale)
+        self.params = np.array([CODES[name], self.sigma_exp, 1.0 if mutation == "clip" else 0.0,
+                                self.affinity_scale], dtype=np.float64)
+        self.state = np.zeros((0, N_PS, 0))
+        self.rng = np.zeros((0, 4), dtype=np.uint64)
+
+    def reset(self, n_envs: int, n_robots: int, seeds: Sequence[int]) -> None:
+        if len(seeds) != n_envs:
+            raise ValueError(f"policy reset needs {n_envs} seeds, got {len(seeds)}")
+        self.state = np.zeros((n_envs, N_PS, n_robots))
+        reset_batch(self.state)
+        self.rng = seed_states(seeds)[1]
+
+    def act(self, view: LoopView) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        shape = view.genomes.shape
+        if self.state.shape[0] != shape[0] or self.state.shape[2] != shape[1]:
+            raise RuntimeError(f"policy was reset for {self.state.shape[0]} x {self.state.shape[2]} "
+                               f"robots, called with {shape[0]} x {shape[1]}")
+        out_x, out_y, out_rho = np.empty(shape), np.empty(shape), np.empty(shape)
+        act_batch(self.params, view.fires, view.genomes, view.pi, view.msg_y, view.msg_rho,
+                  view.inbox_count, view.inbox_messages, self.state, self.rng, out_x, out_y, out_rho)
+        return out_x, out_y, out_rho
+
+    def describe(self) -> dict[str, object]:
+        """Parameters for results tables."""
+        return {"algorithm": self.name, "sigma_exp": self.sigma_exp, "mutation": self.mutation,
+                "affinity_scale": self.affinity_scale}
