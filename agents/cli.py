@@ -1,0 +1,333 @@
+"""``swarm-ta run`` and ``swarm-ta animate``: one experiment cell, or one episode as a GIF.
+
+``run`` calls :func:`agents.loop.run_episodes` for K seeds and prints each metric's mean and
+95% confidence interval (or, with ``--json``, one JSON object and nothing else on stdout);
+``--out`` saves the per-run rows (CSV / Parquet), ``--trajectory`` re-runs the first seed
+recording every genome and draws the paper's Fig. 8-9 (:mod:`agents.plots`).
+
+``animate`` steps one environment of :class:`SwarmEngine` tick by tick (the cycle of
+:func:`agents.loop.run_engine`), drawing a frame every K ticks with
+:class:`swarm_ta_env.render.SwarmRenderer` into an animated GIF (Pillow).
+
+Bad input raises ``ValueError`` naming the option, the value and the allowed range; the
+``swarm-ta`` dispatcher prints it on one line and exits with status 2.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import os
+import sys
+import tempfile
+import zipfile
+from collections.abc import Callable, Iterator
+from contextlib import contextmanager
+from pathlib import Path
+from typing import Any
+
+from agents.base import LoopView, Policy
+from agents.loop import EpisodeResults, run_episodes
+from agents.plots import plot_genome_trajectories
+from agents.registry import SB3_PREFIX, make_policy, policy_names
+from swarm_ta_env import layout as L
+from swarm_ta_env.config import CONTROL_MODES, MESSAGE_MODELS, WorldConfig, check_range
+from swarm_ta_env.engine import SwarmEngine
+from swarm_ta_env.metrics import METRIC_NAMES
+from swarm_ta_env.scenarios import Scenario, make_scenario, scenario_names
+
+ROW_FORMATS = (".csv", ".parquet")
+FIGURE_FORMATS = (".png", ".pdf", ".svg")
+ANIMATION_FORMATS = (".gif",)
+# option dest -> WorldConfig field
+WORLD_OPTIONS = {"n_robots": "n_robots", "comm_range": "comm_range_m", "dt": "dt_s",
+                 "duration": "duration_s", "message_model": "message_model", "control": "control"}
+FRAMES_PER_SIM_SECOND = 10.0  # default frame spacing of animate: one frame per 0.1 s simulated
+MAX_FRAMES = 200  # default cap on the frames of one GIF (the spacing grows for long episodes)
+ANIMATION_DPI = 80
+
+
+# ---------------------------------------------------------------------------- shared options
+def _add_cell_options(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--algorithm", required=True, metavar="NAME",
+                   help=f"one of {', '.join(policy_names())}, or sb3:MODEL.zip")
+    p.add_argument("--scenario", required=True, metavar="NAME",
+                   help=f"one of {', '.join(scenario_names())}")
+    p.add_argument("--w", type=float, required=True, help="weight of the global objective, in [0, 1]")
+    p.add_argument("--sigma-exp", type=float, default=None,
+                   help="mutation std (default: the paper's Table 2 value of the algorithm)")
+    p.add_argument("--noise", type=float, default=None,
+                   help="measurement-noise std (default: the scenario's, 0.1 for *_noisy)")
+    p.add_argument("--duration", type=float, default=None, help="episode length in s (default 60)")
+    p.add_argument("--n-robots", type=int, default=None, help="robots per swarm (default 20)")
+    p.add_argument("--comm-range", type=float, default=None,
+                   help="communication range in m (default 0.5)")
+    p.add_argument("--dt", type=float, default=None, help="physics tick in s (default 0.01)")
+    p.add_argument("--message-model", choices=MESSAGE_MODELS, default=None,
+                   help="inbox (default) or snapshot (SPEC section 2)")
+    p.add_argument("--control", choices=CONTROL_MODES, default=None,
+                   help="async (default: Exp(0.1 s) loops) or sync")
+
+
+def world_from_args(args: argparse.Namespace) -> WorldConfig:
+    """The :class:`WorldConfig` of the given options (unset options keep the defaults); a bad
+    value raises ValueError naming the option."""
+    changes = {field: getattr(args, dest) for dest, field in WORLD_OPTIONS.items()
+               if getattr(args, dest, None) is not None}
+    try:
+        return WorldConfig(**changes)
+    except ValueError as exc:
+        msg = str(exc)
+        for dest, field in WORLD_OPTIONS.items():
+            if msg.startswith(field):
+                raise ValueError(f"--{dest.replace('_', '-')}: {msg}") from None
+        raise
+
+
+def scenario_from_args(args: argparse.Namespace) -> Scenario:
+    """The scenario by name, with ``--noise`` applied."""
+    if args.noise is not None:
+        check_range("--noise", args.noise, 0)
+    return make_scenario(args.scenario, noise_std=args.noise)
+
+
+def policy_from_args(args: argparse.Namespace) -> Policy:
+    """The policy by name (``sb3:MODEL.zip`` is passed to the registry as is)."""
+    kwargs = {} if args.sigma_exp is None else {"sigma_exp": args.sigma_exp}
+    if kwargs and args.algorithm.startswith(SB3_PREFIX):
+        raise ValueError(f"--sigma-exp applies to the rule-based algorithms only, not {args.algorithm!r}")
+    try:
+        return make_policy(args.algorithm, **kwargs)
+    except (ImportError, OSError, zipfile.BadZipFile) as exc:
+        raise ValueError(f"cannot load algorithm {args.algorithm!r}: {exc}") from None
+    except ValueError as exc:
+        if str(exc).startswith("sigma_exp"):
+            raise ValueError(f"--sigma-exp: {exc}") from None
+        raise
+
+
+def check_output(option: str, path: str, allowed: tuple[str, ...]) -> Path:
+    """``path`` as a Path, after checking its extension and that its directory exists."""
+    p = Path(path)
+    if p.suffix.lower() not in allowed:
+        raise ValueError(f"{option} must end in {' or '.join(allowed)}, got {path!r}")
+    if not p.parent.is_dir():
+        raise ValueError(f"{option}: directory {str(p.parent)!r} does not exist")
+    return p
+
+
+@contextmanager
+def atomic_path(path: Path) -> Iterator[str]:
+    """A temporary file beside ``path`` (same extension) that replaces ``path`` only when the
+    block ends without error."""
+    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.stem}.", suffix=path.suffix)
+    os.close(fd)
+    try:
+        yield tmp
+        os.replace(tmp, path)
+    finally:
+        if os.path.exists(tmp):
+            os.remove(tmp)
+
+
+# ---------------------------------------------------------------------------- run
+def register_run(subparsers: argparse._SubParsersAction) -> None:
+    """Add ``swarm-ta run``."""
+    p = subparsers.add_parser(
+        "run", help="run K seeded episodes of one algorithm and print mean and 95%% CI per metric",
+        description="Run K seeded episodes (seeds S .. S+K-1) of one algorithm on one scenario "
+                    "and print each metric's mean and 95% t confidence interval.")
+    _add_cell_options(p)
+    p.add_argument("--seeds", type=int, default=20, help="number of runs K (default 20)")
+    p.add_argument("--seed-offset", type=int, default=0, help="first seed S (default 0)")
+    p.add_argument("--out", default=None, metavar="FILE",
+                   help="write one row per run (.csv or .parquet)")
+    p.add_argument("--json", action="store_true",
+                   help="print one JSON object {config, runs, summary} and nothing else on stdout")
+    p.add_argument("--trajectory", default=None, metavar="FILE.png",
+                   help="re-run the first seed and draw x_n(t) and xbar(t) (paper Fig. 8-9)")
+    p.set_defaults(func=run_command)
+
+
+def run_command(args: argparse.Namespace) -> int:
+    """Body of ``swarm-ta run``: validate everything, run, then print and write."""
+    check_range("--w", args.w, 0, 1)
+    check_range("--seeds", args.seeds, 1, integer=True)
+    check_range("--seed-offset", args.seed_offset, 0, integer=True)
+    out = check_output("--out", args.out, ROW_FORMATS) if args.out else None
+    traj = check_output("--trajectory", args.trajectory, FIGURE_FORMATS) if args.trajectory else None
+    world = world_from_args(args)
+    scen = scenario_from_args(args)
+    policy = policy_from_args(args)
+    results = run_episodes(policy, scen, args.w, args.seeds, world, seed_offset=args.seed_offset,
+                           progress=True)
+    note: Callable[[str], None] = (lambda s: print(s, file=sys.stderr)) if args.json else print
+    if args.json:
+        print(json.dumps(json_payload(results, args.seed_offset), allow_nan=False))
+    else:
+        print(format_table(results))
+    if out is not None:
+        write_rows(results, out)
+        note(f"wrote {len(results.seeds)} rows to {out}")
+    if traj is not None:
+        first = run_episodes(policy, scen, args.w, [results.seeds[0]], world, record_series=True,
+                             record_genomes=True, optimality_gap=False)
+        assert first.genomes is not None and first.series is not None
+        title = (f"{results.config['algorithm']} on {scen.name}, w = {args.w:g}, "
+                 f"seed {first.seeds[0]}")
+        with atomic_path(traj) as tmp:
+            plot_genome_trajectories(first.times_s, first.genomes[0], first.series[0, L.S_XBAR],
+                                     scen.g_optimum, title, path=tmp)
+        note(f"wrote genome trajectories of seed {first.seeds[0]} to {traj}")
+    return 0
+
+
+def run_metric_names(results: EpisodeResults) -> list[str]:
+    """The metrics reported per run: SPEC section 5 metrics, plus optimality_gap if present."""
+    return [k for k in (*METRIC_NAMES, "optimality_gap") if k in results.metrics]
+
+
+def _finite_or_none(v: float) -> float | None:
+    v = float(v)
+    return v if math.isfinite(v) else None
+
+
+def json_payload(results: EpisodeResults, seed_offset: int) -> dict[str, Any]:
+    """``{"config", "runs", "summary"}`` with every NaN / inf replaced by None."""
+    names = run_metric_names(results)
+    config = {k: (_finite_or_none(v) if isinstance(v, float) else v)
+              for k, v in results.config.items()}
+    config.update(n_seeds=len(results.seeds), seed_offset=int(seed_offset))
+    runs = [{"seed": int(s), **{k: _finite_or_none(results.metrics[k][i]) for k in names}}
+            for i, s in enumerate(results.seeds)]
+    summary = {k: {q: _finite_or_none(v) for q, v in ci.items()}
+               for k, ci in results.summary().items()}
+    return {"config": config, "runs": runs, "summary": summary}
+
+
+def format_table(results: EpisodeResults) -> str:
+    """A header line naming the settings, then one line per metric: mean and 95% CI."""
+    c = results.config
+    seeds = results.seeds
+    header = (f"{c['algorithm']} on {c['scenario']} | w = {c['w']:g} | {len(seeds)} seeds "
+              f"({seeds[0]}..{seeds[-1]}) | {c['duration_s']:g} s, dt {c['dt_s']:g} s | "
+              f"N = {c['n_robots']} | comm {c['comm_range_m']:g} m | {c['message_model']}, "
+              f"{c['control']} | noise {c['noise_std']:g}")
+    if "sigma_exp" in c:
+        header += f" | sigma_exp {c['sigma_exp']:g}"
+    lines = [header, f"{'metric':<20}{'mean':>11}   95% CI"]
+    for name, s in results.summary().items():
+        lines.append(f"{name:<20}{s['mean']:>11.4f}   [{s['ci_low']:.4f}, {s['ci_high']:.4f}]")
+    return "\n".join(lines)
+
+
+def write_rows(results: EpisodeResults, path: Path) -> None:
+    """One row per run (seed, metrics, settings) as CSV or Parquet, by ``path``'s extension,
+    written to a temporary file and moved into place."""
+    import pandas as pd
+
+    check_output("--out", str(path), ROW_FORMATS)
+    df = pd.DataFrame(results.rows())
+    with atomic_path(path) as tmp:
+        if path.suffix.lower() == ".csv":
+            df.to_csv(tmp, index=False)
+        else:
+            df.to_parquet(tmp, index=False)
+
+
+# ---------------------------------------------------------------------------- animate
+def register_animate(subparsers: argparse._SubParsersAction) -> None:
+    """Add ``swarm-ta animate``."""
+    p = subparsers.add_parser(
+        "animate", help="write an animated GIF of one episode",
+        description="Run one episode and write an animated GIF: the arena with robots coloured "
+                    "by genome, and xbar(t) against the optimum of g.")
+    _add_cell_options(p)
+    p.add_argument("--seed", type=int, default=0, help="seed of the episode (default 0)")
+    p.add_argument("--fps", type=float, default=10.0, help="GIF frames per second (default 10)")
+    p.add_argument("--every", type=int, default=None,
+                   help=f"keep a frame every K ticks (default: {FRAMES_PER_SIM_SECOND:g} frames per "
+                        f"simulated second, at most {MAX_FRAMES} frames)")
+    p.add_argument("--out", required=True, metavar="FILE.gif", help="the GIF to write")
+    p.set_defaults(func=animate_command)
+
+
+def default_frame_every(n_ticks: int, dt_s: float) -> int:
+    """Ticks between frames: 1 / FRAMES_PER_SIM_SECOND s of simulated time, spaced further
+    apart when that would give more than MAX_FRAMES frames."""
+    every = max(1, round(1.0 / (FRAMES_PER_SIM_SECOND * dt_s)))
+    return max(every, math.ceil(n_ticks / (MAX_FRAMES - 2)))
+
+
+def animate_command(args: argparse.Namespace) -> int:
+    """Body of ``swarm-ta animate``."""
+    check_range("--w", args.w, 0, 1)
+    check_range("--seed", args.seed, 0, integer=True)
+    check_range("--fps", args.fps, 0, lo_open=True)
+    if args.every is not None:
+        check_range("--every", args.every, 1, integer=True)
+    out = check_output("--out", args.out, ANIMATION_FORMATS)
+    world = world_from_args(args)
+    scen = scenario_from_args(args)
+    policy = policy_from_args(args)
+    n_frames = write_animation(policy, scen, args.w, world, args.seed, out, fps=args.fps,
+                               every=args.every)
+    print(f"wrote {n_frames} frames to {out}")
+    return 0
+
+
+def write_animation(policy: Policy, scenario: Scenario, w: float, world: WorldConfig, seed: int,
+                    path: Path, fps: float = 10.0, every: int | None = None,
+                    progress: bool = True) -> int:
+    """Run one episode and write it as an animated GIF; returns the number of frames.
+
+    Frames show ticks 0, every, 2 every, ... and the episode's last tick; ``fps`` is the playback
+    rate of the GIF (frames per second of wall-clock time). Each frame is the RGB image that
+    :meth:`SwarmRenderer.draw` renders; Pillow writes them (the call matplotlib's PillowWriter
+    makes), since PillowWriter.grab_frame would render every frame a second time.
+    """
+    import numba
+
+    threads = numba.get_num_threads()
+    numba.set_num_threads(1)  # one environment: parallel kernel launches only cost wake-ups
+    try:
+        return _write_animation(policy, scenario, w, world, seed, path, fps, every, progress)
+    finally:
+        numba.set_num_threads(threads)
+
+
+def _write_animation(policy: Policy, scenario: Scenario, w: float, world: WorldConfig, seed: int,
+                     path: Path, fps: float, every: int | None, progress: bool) -> int:
+    from PIL import Image
+    from tqdm import tqdm
+
+    from swarm_ta_env.render import SwarmRenderer
+
+    engine = SwarmEngine(world, scenario, w, 1, record_series=True)
+    every = default_frame_every(engine.n_ticks, world.dt_s) if every is None else int(every)
+    n_frames = engine.n_ticks // every + 1 + (engine.n_ticks % every > 0)
+    engine.reset([seed])
+    policy.reset(1, engine.n_robots, [seed])
+    view = LoopView.from_engine(engine)
+    renderer = SwarmRenderer("rgb_array", world, engine.scenario)
+    frames: list[Image.Image] = []
+    with tqdm(total=n_frames, desc=f"{policy.name} frames", unit="frame", file=sys.stderr,
+              disable=not progress) as bar:
+        try:
+            for k in range(engine.n_ticks + 1):
+                if k > 0:
+                    engine.begin_tick()
+                    engine.end_tick(*policy.act(view))
+                if k % every and k < engine.n_ticks:
+                    continue
+                rgb = renderer.draw(engine.positions[0], engine.headings[0], engine.genomes[0],
+                                    engine.state.series[0, L.S_XBAR, : k + 1], engine.time_s)
+                frames.append(Image.fromarray(rgb).convert("P", palette=Image.Palette.ADAPTIVE))
+                bar.update()
+        finally:
+            renderer.close()
+    with atomic_path(path) as tmp:
+        frames[0].save(tmp, format="GIF", save_all=True, append_images=frames[1:],
+                       duration=max(10, round(1000.0 / fps)), loop=0, disposal=1)
+    return len(frames)
