@@ -8,8 +8,11 @@ with the SPEC's choice as its default.
 from __future__ import annotations
 
 import math
+import numbers
 from dataclasses import asdict, dataclass, replace
 from typing import Any
+
+import numpy as np
 
 CONTROL_MODES = ("async", "sync")
 MESSAGE_MODELS = ("inbox", "snapshot")
@@ -23,7 +26,7 @@ def check_range(name: str, value: Any, lo: float | None = None, hi: float | None
     hi_s = "inf" if hi is None else f"{hi:g}"
     allowed = f"{'(' if lo_open or lo is None else '['}{lo_s}, {hi_s}{')' if hi_open or hi is None else ']'}"
     kind = "an integer" if integer else "a number"
-    ok = isinstance(value, (int, float)) and not isinstance(value, bool)
+    ok = isinstance(value, numbers.Real) and not isinstance(value, (bool, np.bool_))
     if ok and integer:
         ok = float(value).is_integer()
     if ok:

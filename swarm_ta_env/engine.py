@@ -142,6 +142,12 @@ class SwarmEngine:
         self.state = EngineState.allocate(self.n_envs, self.world, ncx * ncx, self.n_ticks + 1,
                                           record_series, record_genomes)
         self._g_buf = np.zeros(self.n_envs)
+        one = self.n_envs == 1  # serial kernels: a parallel launch costs more than one env's tick
+        self._reset_k = K.reset_one if one else K.reset_batch
+        self._begin_k = K.begin_tick_one if one else K.begin_tick_batch
+        self._broadcast_k = K.broadcast_one if one else K.broadcast_batch
+        self._apply_k = K.apply_one if one else K.apply_batch
+        self._record_k = K.record_one if one else K.record_batch
         self.tick = 0
         self.seeds: list[int] = []
         self._in_tick = False
@@ -156,7 +162,7 @@ class SwarmEngine:
         s = self.state
         s.rng[:], _ = seed_states(seeds)
         self.seeds = seeds
-        K.reset_batch(s.robots, self.params, s.rng, s.cell_start, s.cell_items, s.cell_of,
+        self._reset_k(s.robots, self.params, s.rng, s.cell_start, s.cell_items, s.cell_of,
                       s.inbox_n, s.has_bcast, s.metrics, self.ftab, self.compiled)
         if not self.compiled:
             s.robots[:, L.F_CACHE, :] = self._f(s.robots[:, L.GENOME, :])
@@ -173,13 +179,13 @@ class SwarmEngine:
         if not self._ready or self._in_tick or self.done:
             raise RuntimeError("begin_tick needs a reset engine, an ended previous tick and ticks left")
         s = self.state
-        K.begin_tick_batch(s.robots, self.params, self.tick, s.fires, s.rng, s.cell_start,
+        self._begin_k(s.robots, self.params, self.tick, s.fires, s.rng, s.cell_start,
                            s.cell_items, s.cell_of, s.inbox_n, s.inbox_src, s.inbox_msg,
                            s.last_bcast, s.has_bcast, s.buf, self.ftab, self.gtab, self.compiled,
                            s.metrics)
         if not self.compiled:
             self._measure_in_python()
-            K.broadcast_batch(s.robots, self.params, s.fires, s.cell_start, s.cell_items,
+            self._broadcast_k(s.robots, self.params, s.fires, s.cell_start, s.cell_items,
                               s.inbox_n, s.inbox_src, s.inbox_msg, s.last_bcast, s.has_bcast,
                               s.buf, s.metrics)
         self._in_tick = True
@@ -198,7 +204,7 @@ class SwarmEngine:
         if new_x.shape != shape or new_y.shape != shape or new_rho.shape != shape:
             raise ValueError(f"end_tick needs arrays of shape {shape}, got {new_x.shape}, "
                              f"{new_y.shape}, {new_rho.shape}")
-        K.apply_batch(s.robots, s.fires, new_x, new_y, new_rho, s.inbox_n, self.ftab, self.compiled)
+        self._apply_k(s.robots, s.fires, new_x, new_y, new_rho, s.inbox_n, self.ftab, self.compiled)
         if not self.compiled:
             fc = s.robots[:, L.F_CACHE, :]  # a view: assigning through it writes the state
             fc[s.fires] = self._f(s.robots[:, L.GENOME, :][s.fires])
@@ -209,9 +215,10 @@ class SwarmEngine:
     def _record(self) -> None:
         s = self.state
         if not self.compiled:
-            xbar = s.robots[:, L.GENOME, :].sum(axis=1) / self.n_robots
+            # summed in index order, as record_env sums it for xbar(t) (numpy's sum is pairwise)
+            xbar = np.cumsum(s.robots[:, L.GENOME, :], axis=1)[:, -1] / self.n_robots
             self._g_buf[:] = self._g(xbar)
-        K.record_batch(s.robots, self.params, self.gtab, self.compiled, self._g_buf, self.tick,
+        self._record_k(s.robots, self.params, self.gtab, self.compiled, self._g_buf, self.tick,
                        s.metrics, s.series, s.traj)
 
     def _measure_in_python(self) -> None:

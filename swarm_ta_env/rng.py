@@ -95,6 +95,8 @@ def std_normal_icdf(p: float) -> float:
         return -math.inf
     if p >= 1.0:
         return math.inf
+    if p > 0.5:  # 1 - p is exact here; the upper tail would lose accuracy in Phi(x) - p
+        return -std_normal_icdf(1.0 - p)
     plow = 0.02425
     if p < plow:
         q = math.sqrt(-2.0 * math.log(p))
@@ -142,6 +144,10 @@ def truncated_normal(s: np.ndarray, centre: float, std: float, lo: float, hi: fl
         return min(max(centre, lo), hi)
     if clip:
         v = centre + std * std_normal_icdf(u)
+    elif lo > centre:  # interval above the centre: mirror it into the lower tail, where Phi
+        pa = std_normal_cdf((centre - hi) / std)  # keeps its relative precision
+        pb = std_normal_cdf((centre - lo) / std)
+        v = centre - std * std_normal_icdf(pb - u * (pb - pa))
     else:
         pa = std_normal_cdf((lo - centre) / std)
         pb = std_normal_cdf((hi - centre) / std)
