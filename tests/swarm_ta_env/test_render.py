@@ -1,0 +1,71 @@
+"""Tests of the drawing (swarm_ta_env/render.py) through the env's render()."""
+
+from __future__ import annotations
+
+import matplotlib
+import numpy as np
+import pytest
+from pettingzoo.test import render_test
+
+from swarm_ta_env import WorldConfig, make_scenario
+from swarm_ta_env import swarm_task_allocation_v0 as stav0
+from swarm_ta_env.render import DPI, FIGSIZE_IN, SwarmRenderer, comm_links
+
+FRAME_SHAPE = (int(FIGSIZE_IN[1] * DPI), int(FIGSIZE_IN[0] * DPI), 3)
+
+
+@pytest.fixture(autouse=True)
+def _agg_backend():
+    previous = matplotlib.get_backend()
+    matplotlib.pyplot.switch_backend("Agg")  # "human" mode without a display
+    yield
+    matplotlib.pyplot.close("all")
+    matplotlib.pyplot.switch_backend(previous)
+
+
+def test_pettingzoo_render_test_on_the_aec_env():
+    def is_frame(frame):
+        return frame.shape == FRAME_SHAPE and frame.dtype == np.uint8 and frame.std() > 0
+
+    render_test(lambda render_mode=None: stav0.env(n_robots=6, duration_s=0.3, render_mode=render_mode),
+                custom_tests={"rgb_array": is_frame, "human": lambda frame: frame is None})
+
+
+def test_rgb_frames_keep_the_figure_and_change_with_the_state():
+    env = stav0.parallel_env(n_robots=10, duration_s=1.0, render_mode="rgb_array")
+    env.reset(seed=0)
+    first = env.render()
+    fig = env._renderer.fig
+    rng = np.random.default_rng(0)
+    for _ in range(20):
+        env.step({a: rng.uniform([0, -1, 0], [1, 1, 0]) for a in env.agents})
+    second = env.render()
+    assert env._renderer.fig is fig
+    assert first.shape == second.shape == FRAME_SHAPE and second.dtype == np.uint8
+    assert not np.array_equal(first, second)
+    env.close()
+    assert env._renderer is None
+
+
+def test_render_without_mode_warns_and_returns_none():
+    env = stav0.parallel_env(n_robots=3, duration_s=0.1)
+    env.reset(seed=0)
+    with pytest.warns(UserWarning, match="render_mode"):
+        assert env.render() is None
+
+
+def test_renderer_draws_links_only_within_comm_range_and_the_g_optimum():
+    p = np.array([[0.0, 0.0], [0.3, 0.4], [1.5, 1.5]])  # 0-1 at 0.5 m exactly, 2 far away
+    links = comm_links(p, 0.5)
+    assert links.shape == (1, 2, 2) and links[0].tolist() == [[0.0, 0.0], [0.3, 0.4]]
+    assert comm_links(p, 0.49).shape == (0, 2, 2)
+    world = WorldConfig(n_robots=3)
+    r = SwarmRenderer("rgb_array", world, make_scenario("scenario3_3"))
+    frame = r.draw(p, np.zeros(3), np.array([0.0, 0.5, 1.0]), np.array([0.5, 0.6]), 0.01)
+    assert frame.shape == FRAME_SHAPE
+    assert r._links.get_segments()[0].tolist() == [[0.0, 0.0], [0.3, 0.4]]
+    xbar_ax = r._xbar_line.axes
+    assert [line.get_ydata()[0] for line in xbar_ax.lines if line is not r._xbar_line] == [0.68]
+    assert r._xbar_line.get_xdata().tolist() == [0.0, 0.01]
+    with pytest.raises(ValueError, match="mode"):
+        SwarmRenderer("ansi", world, make_scenario("scenario1"))
