@@ -21,7 +21,6 @@ def register(sub: argparse._SubParsersAction) -> None:
 def _demo(args: argparse.Namespace) -> int:
     from agents.loop import run_episodes
     from agents.registry import PAPER_ALGORITHMS
-
     from swarm_ta_env.config import check_range
     from swarm_ta_env.scenarios import make_scenario
 
