@@ -129,6 +129,8 @@ class SwarmTaskAllocationEnv(ParallelEnv):
     ``render_mode``      None        None, ``"human"`` or ``"rgb_array"``
     ``clip_actions``     False       clip out-of-space actions instead of raising
     ``rho_limit``        1e6         bound of the rho action, > 0
+    ``record_series``    False       keep L, G, F, xbar per tick in ``env.unwrapped.engine``
+    ``record_genomes``   False       keep every genome per tick (``engine.state.traj``)
     ===================  ==========  ==============================================================
 
     All randomness is the engine's per-environment stream seeded by ``reset(seed)``;
@@ -145,7 +147,8 @@ class SwarmTaskAllocationEnv(ParallelEnv):
                  control: str | None = None, control_period_s: float | None = None,
                  message_model: str | None = None, render_mode: str | None = None,
                  clip_actions: bool = False, rho_limit: float = 1e6,
-                 world: WorldConfig | None = None) -> None:
+                 world: WorldConfig | None = None, record_series: bool = False,
+                 record_genomes: bool = False) -> None:
         if world is not None and not isinstance(world, WorldConfig):
             raise ValueError(f"world must be a WorldConfig or None, got {type(world).__name__}")
         if render_mode is not None and render_mode not in self.metadata["render_modes"]:
@@ -163,7 +166,8 @@ class SwarmTaskAllocationEnv(ParallelEnv):
         self.world = base.replace(**{k: v for k, v in overrides.items() if v is not None})
         self.scenario = make_scenario(scenario, noise_std)
         self.engine = SwarmEngine(self.world, self.scenario, w, n_envs=1,
-                                  record_series=render_mode is not None)
+                                  record_series=record_series or render_mode is not None,
+                                  record_genomes=record_genomes)
         self.render_mode = render_mode
         self.clip_actions = clip_actions
         self.rho_limit = float(rho_limit)
