@@ -72,6 +72,17 @@ def reset_policy_state(ps: np.ndarray) -> None:
 
 
 @njit(cache=True)
+def _walk_centre(i: int, x: np.ndarray, pi: np.ndarray, ps: np.ndarray) -> float:
+    """Alg. 1 lines 6-11 / Alg. 4 lines 12-17: keep the better of (x, x') as the centre of
+    the next mutation (Pi >= Pi' stores x' = x, Pi' = Pi)."""
+    if pi[i] >= ps[PS_PIPRIME, i]:
+        ps[PS_XPRIME, i] = x[i]
+        ps[PS_PIPRIME, i] = pi[i]
+        return x[i]
+    return ps[PS_XPRIME, i]
+
+
+@njit(cache=True)
 def act_env(prm: np.ndarray, fires: np.ndarray, x: np.ndarray, pi: np.ndarray, y: np.ndarray,
             rho: np.ndarray, inbox_n: np.ndarray, inbox: np.ndarray, ps: np.ndarray,
             rng: np.ndarray, out_x: np.ndarray, out_y: np.ndarray, out_rho: np.ndarray) -> None:
@@ -90,12 +101,7 @@ def act_env(prm: np.ndarray, fires: np.ndarray, x: np.ndarray, pi: np.ndarray, y
         if code == RANDOM:
             out_x[i] = uniform_open(rng)
         elif code == IRW:
-            if pi[i] >= ps[PS_PIPRIME, i]:
-                ps[PS_XPRIME, i] = x[i]
-                ps[PS_PIPRIME, i] = pi[i]
-                c = x[i]
-            else:
-                c = ps[PS_XPRIME, i]
+            c = _walk_centre(i, x, pi, ps)
             out_x[i] = truncated_normal(rng, c, sigma, 0.0, 1.0, clip)
         elif code == BASELINE_EE or code == AFFINITY_EE:
             c = x[i]
@@ -125,12 +131,7 @@ def _biobjective_env(i, sigma, clip, x, pi, y, inbox_n, inbox, ps, rng, out_x, o
     """Algorithm 4 for firing robot ``i``."""
     yi = y[i]
     if ps[PS_STATE, i] == 0.0:
-        if pi[i] >= ps[PS_PIPRIME, i]:
-            ps[PS_XPRIME, i] = x[i]
-            ps[PS_PIPRIME, i] = pi[i]
-            c = x[i]
-        else:
-            c = ps[PS_XPRIME, i]
+        c = _walk_centre(i, x, pi, ps)
         if yi < 0.0:
             out_x[i] = truncated_normal(rng, c, sigma, 0.0, c, clip)
         else:
