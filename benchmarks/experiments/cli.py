@@ -1,0 +1,149 @@
+"""``swarm-ta experiment``, ``swarm-ta reproduce`` and ``swarm-ta report``.
+
+    swarm-ta experiment ID|FILE --out DIR [--seeds K] [--workers J] [--scheduler ADDRESS] [--quick]
+    swarm-ta reproduce --out DIR [--quick] [--workers J] [--scheduler ADDRESS]
+    swarm-ta report DIR
+
+``experiment`` runs (or resumes) one definition into DIR and draws its figures there;
+``reproduce`` runs all seven experiments of SPEC section 7 into DIR/<id>/ as one sweep, then
+writes DIR/report.md and DIR/report.html. A results folder made with another definition is
+refused (exit status 2).
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+import time
+from pathlib import Path
+
+from benchmarks.experiments.definitions import (
+    EXPERIMENT_IDS,
+    ExperimentDefinition,
+    builtin_definitions,
+    load_definition,
+    shipped_ids,
+)
+
+
+def _add_run_options(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--out", required=True, metavar="DIR", help="results folder (created; resumed if present)")
+    p.add_argument("--quick", action="store_true",
+                   help="the definition's smoke variant: fewer seeds, coarser w step, shorter runs")
+    p.add_argument("--seeds", type=int, metavar="K", help="seeds per cell (default: the definition's)")
+    p.add_argument("--workers", type=int, metavar="J",
+                   help="local worker processes (default: every core; 1 = in this process)")
+    p.add_argument("--scheduler", metavar="ADDRESS",
+                   help="run the tasks on this Dask distributed scheduler (e.g. tcp://host:8786)")
+    p.add_argument("--cells-per-task", type=int, metavar="C",
+                   help="cells per task (default: about 200 runs, >= 4 tasks per worker)")
+    p.add_argument("--no-progress", action="store_true", help="no progress bar")
+
+
+def register_experiment(sub: argparse._SubParsersAction) -> None:
+    """Add ``swarm-ta experiment``."""
+    p = sub.add_parser("experiment", help="run one experiment (resumable) and draw its figures",
+                       description=f"Run one experiment: an id ({', '.join(shipped_ids())}) or a TOML "
+                                   "definition file (see benchmarks/experiments/definitions.py).")
+    p.add_argument("definition", metavar="ID|FILE")
+    _add_run_options(p)
+    p.set_defaults(func=_experiment)
+
+
+def register_reproduce(sub: argparse._SubParsersAction) -> None:
+    """Add ``swarm-ta reproduce``."""
+    p = sub.add_parser("reproduce", help="run all seven experiments of the paper and write the report",
+                       description="Run every experiment of SPEC section 7 into DIR/<id>/, draw the "
+                                   "figures and write DIR/report.md and DIR/report.html.")
+    _add_run_options(p)
+    p.add_argument("--only", metavar="ID[,ID...]", help="run only these experiment ids")
+    p.set_defaults(func=_reproduce)
+
+
+def register_report(sub: argparse._SubParsersAction) -> None:
+    """Add ``swarm-ta report``."""
+    p = sub.add_parser("report", help="write report.md and report.html of a results folder",
+                       description="Write DIR/report.md and DIR/report.html from the results of "
+                                   "`swarm-ta reproduce` (or of one `swarm-ta experiment` folder).")
+    p.add_argument("dir", metavar="DIR")
+    p.set_defaults(func=_report)
+
+
+def _variant(d: ExperimentDefinition, args: argparse.Namespace) -> ExperimentDefinition:
+    if args.quick:
+        d = d.quick_variant()
+    if args.seeds is not None:
+        d = d.with_seeds(args.seeds)
+    return d
+
+
+def _run(jobs: list, args: argparse.Namespace) -> None:
+    from benchmarks.experiments.runner import run_jobs
+
+    n_runs = sum(j.definition.n_runs for j in jobs)
+    print(f"{len(jobs)} experiment(s), {sum(len(j.definition.cells()) for j in jobs)} cells, "
+          f"{n_runs} episodes", file=sys.stderr)
+    s = run_jobs(jobs, workers=args.workers, scheduler=args.scheduler,
+                 cells_per_task=args.cells_per_task, progress=not args.no_progress)
+    print(f"ran {s.cells_run} cells ({s.runs} episodes) in {s.wall_s:.1f} s "
+          f"({s.runs_per_s:.0f} episodes/s); {s.cells_skipped} cells were already stored; "
+          f"tasks took {s.task_s:.1f} s where they ran", file=sys.stderr)
+
+
+def _draw(out: Path, quiet: bool = False) -> list[Path]:
+    from benchmarks.experiments.figures import draw_figures
+    from benchmarks.experiments.store import read_genomes, read_results
+
+    definition, df = read_results(out)
+    paths = draw_figures(definition, df, out, read_genomes(out))
+    table = out / "table1.md"
+    if table.exists() and not quiet:
+        print(table.read_text())
+    return paths
+
+
+def _experiment(args: argparse.Namespace) -> int:
+    from benchmarks.experiments.runner import Job
+
+    definition = _variant(load_definition(args.definition), args)
+    out = Path(args.out)
+    _run([Job(definition, str(out))], args)
+    paths = _draw(out)
+    print(f"results: {out / 'results.parquet'}; figures: {', '.join(p.name for p in paths) or 'none'}")
+    return 0
+
+
+def _reproduce(args: argparse.Namespace) -> int:
+    from benchmarks.experiments.report import write_report
+    from benchmarks.experiments.runner import Job
+
+    start = time.perf_counter()
+    definitions = builtin_definitions()
+    if args.only:
+        wanted = [s.strip() for s in args.only.split(",") if s.strip()]
+        bad = [w for w in wanted if w not in EXPERIMENT_IDS]
+        if bad:
+            raise ValueError(f"--only: unknown experiment ids {bad}; known: {', '.join(EXPERIMENT_IDS)}")
+        definitions = [d for d in definitions if d.id in wanted]
+    out = Path(args.out)
+    jobs = [Job(_variant(d, args), str(out / d.id)) for d in definitions]
+    _run(jobs, args)
+    t_runs = time.perf_counter() - start
+    for job in jobs:
+        _draw(Path(job.out), quiet=True)
+    md, html = write_report(out)
+    total = time.perf_counter() - start
+    table = out / "sigma_sweep" / "table1.md"
+    if table.exists():
+        print(table.read_text())
+    print(f"report: {md} and {html}; wall time {total:.1f} s (runs {t_runs:.1f} s, figures and "
+          f"report {total - t_runs:.1f} s)")
+    return 0
+
+
+def _report(args: argparse.Namespace) -> int:
+    from benchmarks.experiments.report import write_report
+
+    md, html = write_report(Path(args.dir))
+    print(f"report: {md} and {html}")
+    return 0
