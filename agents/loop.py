@@ -39,15 +39,19 @@ def _fused_episode(robots, P, tick0, n_ticks, fires, rng, cell_start, cell_items
                    inbox_n, inbox_src, inbox_msg, last_bcast, has_bcast, buf, ftab, gtab, metrics,
                    series, traj, prm, ps, prng, out):
     for b in prange(robots.shape[0]):
-        R = robots[b]
+        # per-environment views, taken once per episode rather than once per tick
+        R, fb, rb, ps_b, prng_b = robots[b], fires[b], rng[b], ps[b], prng[b]
+        cs_b, ci_b, co_b, buf_b = cell_start[b], cell_items[b], cell_of[b], buf[b]
+        in_b, src_b, msg_b = inbox_n[b], inbox_src[b], inbox_msg[b]
+        lb_b, hb_b, m_b, s_b, t_b = last_bcast[b], has_bcast[b], metrics[b], series[b], traj[b]
+        ox, oy, orho = out[b, 0], out[b, 1], out[b, 2]
+        gx, pi, my, mr = R[L.GENOME], R[L.PI], R[L.MSG_Y], R[L.MSG_RHO]
         for k in range(tick0, n_ticks):
-            K.begin_tick_env(R, P, k, fires[b], rng[b], cell_start[b], cell_items[b], cell_of[b],
-                             inbox_n[b], inbox_src[b], inbox_msg[b], last_bcast[b], has_bcast[b],
-                             buf[b], ftab, gtab, True, metrics[b])
-            act_env(prm, fires[b], R[L.GENOME], R[L.PI], R[L.MSG_Y], R[L.MSG_RHO], inbox_n[b],
-                    inbox_msg[b], ps[b], prng[b], out[b, 0], out[b, 1], out[b, 2])
-            K.apply_env(R, fires[b], out[b, 0], out[b, 1], out[b, 2], inbox_n[b], ftab, True)
-            K.record_env(R, P, gtab, True, 0.0, k + 1, metrics[b], series[b], traj[b])
+            K.begin_tick_env(R, P, k, fb, rb, cs_b, ci_b, co_b, in_b, src_b, msg_b, lb_b, hb_b,
+                             buf_b, ftab, gtab, True, m_b)
+            act_env(prm, fb, gx, pi, my, mr, in_b, msg_b, ps_b, prng_b, ox, oy, orho)
+            K.apply_env(R, fb, ox, oy, orho, in_b, ftab, True)
+            K.record_env(R, P, gtab, True, 0.0, k + 1, m_b, s_b, t_b)
 
 
 def run_fused(engine: SwarmEngine, policy: RuleBasedPolicy) -> None:

@@ -21,7 +21,7 @@ from typing import Any
 
 import numpy as np
 
-from swarm_ta_env import kernels as K
+from swarm_ta_env import batch_kernels as K
 from swarm_ta_env import layout as L
 from swarm_ta_env.config import WorldConfig, check_range
 from swarm_ta_env.metrics import episode_metrics

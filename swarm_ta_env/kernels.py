@@ -35,7 +35,7 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from numba import njit, prange
+from numba import njit
 
 from swarm_ta_env import layout as L
 from swarm_ta_env.rng import exponential, normal, uniform_open
@@ -57,6 +57,9 @@ def reset_env(R: np.ndarray, P: np.ndarray, rng: np.ndarray) -> None:
         R[L.MOTION, i] = L.FORWARD
         R[L.MOTION_TIMER, i] = exponential(rng, P[L.P_FWD_MEAN])
         R[L.TURN_DIR, i] = 1.0
+        R[L.HEAD_COS, i] = math.cos(R[L.HEADING, i])
+        R[L.HEAD_SIN, i] = math.sin(R[L.HEADING, i])
+        R[L.SAFE_UNTIL, i] = -1.0
         if P[L.P_SYNC] == 0.0:
             R[L.CLOCK, i] = exponential(rng, P[L.P_LOOP_MEAN])
 
@@ -126,25 +129,34 @@ def gather(R: np.ndarray, P: np.ndarray, cell_start: np.ndarray, cell_items: np.
 
 @njit(cache=True)
 def obstacle_ahead(R: np.ndarray, P: np.ndarray, cell_start: np.ndarray, cell_items: np.ndarray,
-                   i: int, heading: float) -> bool:
-    """True if the point sense_range ahead lies outside the arena, or another robot's centre is
-    within sense_range (and not at distance 0) and within the sensing half-angle."""
+                   i: int, hx: float, hy: float, tick: int) -> bool:
+    """True if the point sense_range ahead (unit heading (hx, hy)) lies outside the arena, or
+    another robot's centre is within sense_range (and not at distance 0) and within the
+    sensing half-angle.
+
+    The neighbour scan is skipped while ``tick < R[SAFE_UNTIL, i]``: each scan records the
+    nearest distance d of any robot in the 3 x 3 cell block (capped at the cell width, beyond
+    which nobody can be) and, since two robots close in by at most 2 speed dt per tick, no
+    robot can be within sense_range for the next (d - r) / (2 speed dt) ticks. The result is
+    identical to scanning every tick (tested against the reference simulator)."""
     side = P[L.P_SIDE]
     r = P[L.P_SENSE_R]
-    hx = math.cos(heading)
-    hy = math.sin(heading)
     xi = R[L.POS_X, i]
     yi = R[L.POS_Y, i]
     px = xi + r * hx
     py = yi + r * hy
     if px < 0.0 or px > side or py < 0.0 or py > side:
         return True
+    if tick < R[L.SAFE_UNTIL, i]:
+        return False
     cw = P[L.P_CELL_W]
     ncx = int(P[L.P_NCX])
     cx = min(int(xi / cw), ncx - 1)
     cy = min(int(yi / cw), ncx - 1)
     r2 = r * r
     cosa = P[L.P_SENSE_COS]
+    dmin2 = cw * cw
+    hit = False
     for gx in range(max(cx - 1, 0), min(cx + 2, ncx)):
         for gy in range(max(cy - 1, 0), min(cy + 2, ncx)):
             c = gx * ncx + gy
@@ -155,15 +167,19 @@ def obstacle_ahead(R: np.ndarray, P: np.ndarray, cell_start: np.ndarray, cell_it
                 dx = R[L.POS_X, j] - xi
                 dy = R[L.POS_Y, j] - yi
                 d2 = dx * dx + dy * dy
+                if d2 < dmin2:
+                    dmin2 = d2
                 if d2 > 0.0 and d2 <= r2 and dx * hx + dy * hy >= cosa * math.sqrt(d2):
-                    return True
-    return False
+                    hit = True
+    R[L.SAFE_UNTIL, i] = tick + (math.sqrt(dmin2) - r - 1e-9) / (2.0 * P[L.P_SPEED] * P[L.P_DT])
+    return hit
 
 
 @njit(cache=True)
 def motion_env(R: np.ndarray, P: np.ndarray, cell_start: np.ndarray, cell_items: np.ndarray,
-               rng: np.ndarray) -> None:
-    """Step 1 of a tick: the random-walk state machine of every robot."""
+               rng: np.ndarray, tick: int) -> None:
+    """Step 1 of a tick: the random-walk state machine of every robot (cos / sin of the
+    heading are cached in HEAD_COS / HEAD_SIN and refreshed when a turn ends)."""
     n = R.shape[1]
     dt = P[L.P_DT]
     step = P[L.P_SPEED] * dt
@@ -171,10 +187,13 @@ def motion_env(R: np.ndarray, P: np.ndarray, cell_start: np.ndarray, cell_items:
     side = P[L.P_SIDE]
     for i in range(n):
         if R[L.MOTION, i] == L.FORWARD:
-            R[L.AHEAD, i] = 1.0 if obstacle_ahead(R, P, cell_start, cell_items, i, R[L.HEADING, i]) else 0.0
+            ahead = obstacle_ahead(R, P, cell_start, cell_items, i, R[L.HEAD_COS, i],
+                                   R[L.HEAD_SIN, i], tick)
+            R[L.AHEAD, i] = 1.0 if ahead else 0.0
         elif R[L.MOTION_TIMER, i] - dt <= 0.0:
             h = R[L.HEADING, i] + R[L.TURN_DIR, i] * dturn
-            R[L.AHEAD, i] = 1.0 if obstacle_ahead(R, P, cell_start, cell_items, i, h) else 0.0
+            ahead = obstacle_ahead(R, P, cell_start, cell_items, i, math.cos(h), math.sin(h), tick)
+            R[L.AHEAD, i] = 1.0 if ahead else 0.0
         else:
             R[L.AHEAD, i] = 0.0
     for i in range(n):
@@ -184,9 +203,8 @@ def motion_env(R: np.ndarray, P: np.ndarray, cell_start: np.ndarray, cell_items:
                 R[L.TURN_DIR, i] = 1.0 if uniform_open(rng) < 0.5 else -1.0
                 R[L.MOTION_TIMER, i] = P[L.P_TURN_MAX] * uniform_open(rng)
             else:
-                h = R[L.HEADING, i]
-                R[L.POS_X, i] = min(max(R[L.POS_X, i] + step * math.cos(h), 0.0), side)
-                R[L.POS_Y, i] = min(max(R[L.POS_Y, i] + step * math.sin(h), 0.0), side)
+                R[L.POS_X, i] = min(max(R[L.POS_X, i] + step * R[L.HEAD_COS, i], 0.0), side)
+                R[L.POS_Y, i] = min(max(R[L.POS_Y, i] + step * R[L.HEAD_SIN, i], 0.0), side)
                 R[L.MOTION_TIMER, i] -= dt
         else:
             R[L.HEADING, i] += R[L.TURN_DIR, i] * dturn
@@ -195,6 +213,8 @@ def motion_env(R: np.ndarray, P: np.ndarray, cell_start: np.ndarray, cell_items:
                 if R[L.AHEAD, i] == 0.0:
                     R[L.MOTION, i] = L.FORWARD
                     R[L.MOTION_TIMER, i] = exponential(rng, P[L.P_FWD_MEAN])
+                    R[L.HEAD_COS, i] = math.cos(R[L.HEADING, i])
+                    R[L.HEAD_SIN, i] = math.sin(R[L.HEADING, i])
                 else:
                     R[L.MOTION_TIMER, i] = P[L.P_TURN_MAX] * uniform_open(rng)
 
@@ -222,31 +242,98 @@ def clocks_env(R: np.ndarray, P: np.ndarray, tick: int, fires: np.ndarray, rng: 
     return count
 
 
+@njit(cache=True, inline="always")
+def _measure_one(R, P, i, k, buf, ftab, gtab, compiled, rng) -> None:
+    """Step 4a for firing robot i whose ``k`` robots in range (itself included) are in buf."""
+    s = 0.0
+    for a in range(k):
+        s += R[L.GENOME, buf[a]]
+    xbar = s / k
+    R[L.XBAR_LOCAL, i] = xbar
+    R[L.N_IN_RANGE, i] = k
+    noise = P[L.P_NOISE]
+    if noise > 0.0:
+        R[L.NOISE_F, i] = normal(rng, 0.0, noise)
+        R[L.NOISE_G, i] = normal(rng, 0.0, noise)
+    if compiled:
+        w = P[L.P_W]
+        fv = mixture_value(ftab, R[L.GENOME, i]) + R[L.NOISE_F, i]
+        gv = mixture_value(gtab, xbar) + R[L.NOISE_G, i]
+        R[L.PI, i] = (1.0 - w) * fv + w * gv
+
+
+@njit(cache=True, inline="always")
+def _broadcast_one(R, i, k, buf, inbox_n, inbox_src, inbox_msg, last_bcast, has_bcast,
+                   deliver) -> int:
+    """Step 4b for firing robot i: record its broadcast and (``deliver``, the inbox model)
+    put it in the inboxes of the other robots in buf[:k]; return the messages dropped."""
+    last_bcast[i, L.M_X] = R[L.GENOME, i]
+    last_bcast[i, L.M_PI] = R[L.PI, i]
+    last_bcast[i, L.M_Y] = R[L.MSG_Y, i]
+    last_bcast[i, L.M_RHO] = R[L.MSG_RHO, i]
+    has_bcast[i] = True
+    if not deliver:
+        return 0
+    cap = inbox_src.shape[1]
+    dropped = 0
+    for a in range(k):
+        j = buf[a]
+        if j == i:
+            continue
+        m = inbox_n[j]
+        slot = m
+        for q in range(m):
+            if inbox_src[j, q] == i:
+                slot = q
+                break
+        if slot == m:
+            if m >= cap:
+                dropped += 1
+                continue
+            inbox_n[j] = m + 1
+            inbox_src[j, slot] = i
+        for f in range(L.N_MSG):
+            inbox_msg[j, slot, f] = last_bcast[i, f]
+    return dropped
+
+
+@njit(cache=True)
+def _snapshot_fill(R, P, cell_start, cell_items, fires, inbox_n, inbox_src, inbox_msg,
+                   last_bcast, has_bcast, buf) -> int:
+    """"snapshot" model, after all broadcasts: each firing robot's inbox is the last
+    broadcast of every robot now in range; returns the messages dropped."""
+    cap = inbox_src.shape[1]
+    dropped = 0
+    for i in range(R.shape[1]):
+        if not fires[i]:
+            continue
+        k = gather(R, P, cell_start, cell_items, i, P[L.P_COMM_R], buf)
+        m = 0
+        for a in range(k):
+            j = buf[a]
+            if j == i or not has_bcast[j]:
+                continue
+            if m >= cap:
+                dropped += 1
+                continue
+            inbox_src[i, m] = j
+            for f in range(L.N_MSG):
+                inbox_msg[i, m, f] = last_bcast[j, f]
+            m += 1
+        inbox_n[i] = m
+    return dropped
+
+
 @njit(cache=True)
 def measure_env(R: np.ndarray, P: np.ndarray, cell_start: np.ndarray, cell_items: np.ndarray,
                 fires: np.ndarray, ftab: np.ndarray, gtab: np.ndarray, compiled: bool,
                 rng: np.ndarray, buf: np.ndarray) -> None:
-    """Step 4a: local mean genome, noise draws and (compiled landscapes) Pi of firing robots."""
-    n = R.shape[1]
-    noise = P[L.P_NOISE]
-    w = P[L.P_W]
-    for i in range(n):
-        if not fires[i]:
-            continue
-        k = gather(R, P, cell_start, cell_items, i, P[L.P_COMM_R], buf)
-        s = 0.0
-        for a in range(k):
-            s += R[L.GENOME, buf[a]]
-        xbar = s / k
-        R[L.XBAR_LOCAL, i] = xbar
-        R[L.N_IN_RANGE, i] = k
-        if noise > 0.0:
-            R[L.NOISE_F, i] = normal(rng, 0.0, noise)
-            R[L.NOISE_G, i] = normal(rng, 0.0, noise)
-        if compiled:
-            fv = mixture_value(ftab, R[L.GENOME, i]) + R[L.NOISE_F, i]
-            gv = mixture_value(gtab, xbar) + R[L.NOISE_G, i]
-            R[L.PI, i] = (1.0 - w) * fv + w * gv
+    """Step 4a alone: local mean genome, noise draws and (compiled landscapes) Pi of the
+    firing robots (callable landscapes: Python computes Pi before :func:`broadcast_env`)."""
+    for i in range(R.shape[1]):
+        if fires[i]:
+            k = gather(R, P, cell_start, cell_items, i, P[L.P_COMM_R], buf)
+            _measure_one(R, P, i, k, buf, ftab, gtab, compiled, rng)
 
 
 @njit(cache=True)
@@ -254,58 +341,37 @@ def broadcast_env(R: np.ndarray, P: np.ndarray, cell_start: np.ndarray, cell_ite
                   fires: np.ndarray, inbox_n: np.ndarray, inbox_src: np.ndarray,
                   inbox_msg: np.ndarray, last_bcast: np.ndarray, has_bcast: np.ndarray,
                   buf: np.ndarray) -> int:
-    """Step 4b: broadcasts of the firing robots into the inboxes; returns messages dropped."""
-    n = R.shape[1]
-    cap = inbox_src.shape[1]
-    dropped = 0
+    """Step 4b alone: broadcasts of the firing robots into the inboxes; returns messages dropped."""
     snapshot = P[L.P_SNAPSHOT] != 0.0
-    for i in range(n):
-        if not fires[i]:
-            continue
-        last_bcast[i, L.M_X] = R[L.GENOME, i]
-        last_bcast[i, L.M_PI] = R[L.PI, i]
-        last_bcast[i, L.M_Y] = R[L.MSG_Y, i]
-        last_bcast[i, L.M_RHO] = R[L.MSG_RHO, i]
-        has_bcast[i] = True
-        if snapshot:
-            continue
-        k = gather(R, P, cell_start, cell_items, i, P[L.P_COMM_R], buf)
-        for a in range(k):
-            j = buf[a]
-            if j == i:
-                continue
-            m = inbox_n[j]
-            slot = m
-            for s in range(m):
-                if inbox_src[j, s] == i:
-                    slot = s
-                    break
-            if slot == m:
-                if m >= cap:
-                    dropped += 1
-                    continue
-                inbox_n[j] = m + 1
-                inbox_src[j, slot] = i
-            for f in range(L.N_MSG):
-                inbox_msg[j, slot, f] = last_bcast[i, f]
+    dropped = 0
+    for i in range(R.shape[1]):
+        if fires[i]:
+            k = 0 if snapshot else gather(R, P, cell_start, cell_items, i, P[L.P_COMM_R], buf)
+            dropped += _broadcast_one(R, i, k, buf, inbox_n, inbox_src, inbox_msg, last_bcast,
+                                      has_bcast, not snapshot)
     if snapshot:
-        for i in range(n):
-            if not fires[i]:
-                continue
+        dropped += _snapshot_fill(R, P, cell_start, cell_items, fires, inbox_n, inbox_src,
+                                  inbox_msg, last_bcast, has_bcast, buf)
+    return dropped
+
+
+@njit(cache=True)
+def measure_broadcast_env(R, P, cell_start, cell_items, fires, ftab, gtab, rng, buf, inbox_n,
+                          inbox_src, inbox_msg, last_bcast, has_bcast) -> int:
+    """Steps 4a + 4b for compiled landscapes with ONE gather per firing robot (a robot's
+    message depends only on its own measurement, so measuring and broadcasting robot by robot
+    equals measuring all first); returns the messages dropped."""
+    snapshot = P[L.P_SNAPSHOT] != 0.0
+    dropped = 0
+    for i in range(R.shape[1]):
+        if fires[i]:
             k = gather(R, P, cell_start, cell_items, i, P[L.P_COMM_R], buf)
-            m = 0
-            for a in range(k):
-                j = buf[a]
-                if j == i or not has_bcast[j]:
-                    continue
-                if m >= cap:
-                    dropped += 1
-                    continue
-                inbox_src[i, m] = j
-                for f in range(L.N_MSG):
-                    inbox_msg[i, m, f] = last_bcast[j, f]
-                m += 1
-            inbox_n[i] = m
+            _measure_one(R, P, i, k, buf, ftab, gtab, True, rng)
+            dropped += _broadcast_one(R, i, k, buf, inbox_n, inbox_src, inbox_msg, last_bcast,
+                                      has_bcast, not snapshot)
+    if snapshot:
+        dropped += _snapshot_fill(R, P, cell_start, cell_items, fires, inbox_n, inbox_src,
+                                  inbox_msg, last_bcast, has_bcast, buf)
     return dropped
 
 
@@ -365,101 +431,12 @@ def record_env(R: np.ndarray, P: np.ndarray, gtab: np.ndarray, compiled: bool, g
 def begin_tick_env(R, P, tick, fires, rng, cell_start, cell_items, cell_of, inbox_n, inbox_src,
                    inbox_msg, last_bcast, has_bcast, buf, ftab, gtab, compiled, metrics) -> None:
     """Steps 1-4 of a tick for one environment (step 4b only for compiled landscapes)."""
-    motion_env(R, P, cell_start, cell_items, rng)
+    motion_env(R, P, cell_start, cell_items, rng, tick)
     build_grid(R, P, cell_start, cell_items, cell_of)
     metrics[L.MT_LOOPS] += clocks_env(R, P, tick, fires, rng)
-    measure_env(R, P, cell_start, cell_items, fires, ftab, gtab, compiled, rng, buf)
     if compiled:
-        metrics[L.MT_OVERFLOW] += broadcast_env(R, P, cell_start, cell_items, fires, inbox_n,
-                                                inbox_src, inbox_msg, last_bcast, has_bcast, buf)
-
-
-# ---------------------------------------------------------------- batched entry points
-
-
-@njit(cache=True, parallel=True)
-def reset_batch(robots, P, rng, cell_start, cell_items, cell_of, inbox_n, has_bcast, metrics,
-                ftab, compiled):
-    for b in prange(robots.shape[0]):
-        reset_env(robots[b], P, rng[b])
-        build_grid(robots[b], P, cell_start[b], cell_items[b], cell_of[b])
-        inbox_n[b, :] = 0
-        has_bcast[b, :] = False
-        metrics[b, :] = 0.0
-        if compiled:
-            for i in range(robots.shape[2]):
-                robots[b, L.F_CACHE, i] = mixture_value(ftab, robots[b, L.GENOME, i])
-
-
-@njit(cache=True, parallel=True)
-def begin_tick_batch(robots, P, tick, fires, rng, cell_start, cell_items, cell_of, inbox_n,
-                     inbox_src, inbox_msg, last_bcast, has_bcast, buf, ftab, gtab, compiled,
-                     metrics):
-    for b in prange(robots.shape[0]):
-        begin_tick_env(robots[b], P, tick, fires[b], rng[b], cell_start[b], cell_items[b],
-                       cell_of[b], inbox_n[b], inbox_src[b], inbox_msg[b], last_bcast[b],
-                       has_bcast[b], buf[b], ftab, gtab, compiled, metrics[b])
-
-
-@njit(cache=True, parallel=True)
-def broadcast_batch(robots, P, fires, cell_start, cell_items, inbox_n, inbox_src, inbox_msg,
-                    last_bcast, has_bcast, buf, metrics):
-    for b in prange(robots.shape[0]):
-        metrics[b, L.MT_OVERFLOW] += broadcast_env(robots[b], P, cell_start[b], cell_items[b],
-                                                   fires[b], inbox_n[b], inbox_src[b],
-                                                   inbox_msg[b], last_bcast[b], has_bcast[b], buf[b])
-
-
-@njit(cache=True, parallel=True)
-def apply_batch(robots, fires, new_x, new_y, new_rho, inbox_n, ftab, compiled):
-    for b in prange(robots.shape[0]):
-        apply_env(robots[b], fires[b], new_x[b], new_y[b], new_rho[b], inbox_n[b], ftab, compiled)
-
-
-@njit(cache=True, parallel=True)
-def record_batch(robots, P, gtab, compiled, g_values, col, metrics, series, traj):
-    for b in prange(robots.shape[0]):
-        record_env(robots[b], P, gtab, compiled, g_values[b], col, metrics[b], series[b], traj[b])
-
-
-# Serial twins for a batch of one (the PettingZoo env, animations): a parallel launch wakes
-# every worker thread each call, which costs more than a tick of one environment.
-
-
-@njit(cache=True)
-def reset_one(robots, P, rng, cell_start, cell_items, cell_of, inbox_n, has_bcast, metrics, ftab,
-              compiled):
-    reset_env(robots[0], P, rng[0])
-    build_grid(robots[0], P, cell_start[0], cell_items[0], cell_of[0])
-    inbox_n[0, :] = 0
-    has_bcast[0, :] = False
-    metrics[0, :] = 0.0
-    if compiled:
-        for i in range(robots.shape[2]):
-            robots[0, L.F_CACHE, i] = mixture_value(ftab, robots[0, L.GENOME, i])
-
-
-@njit(cache=True)
-def begin_tick_one(robots, P, tick, fires, rng, cell_start, cell_items, cell_of, inbox_n,
-                   inbox_src, inbox_msg, last_bcast, has_bcast, buf, ftab, gtab, compiled, metrics):
-    begin_tick_env(robots[0], P, tick, fires[0], rng[0], cell_start[0], cell_items[0], cell_of[0],
-                   inbox_n[0], inbox_src[0], inbox_msg[0], last_bcast[0], has_bcast[0], buf[0],
-                   ftab, gtab, compiled, metrics[0])
-
-
-@njit(cache=True)
-def broadcast_one(robots, P, fires, cell_start, cell_items, inbox_n, inbox_src, inbox_msg,
-                  last_bcast, has_bcast, buf, metrics):
-    metrics[0, L.MT_OVERFLOW] += broadcast_env(robots[0], P, cell_start[0], cell_items[0], fires[0],
-                                               inbox_n[0], inbox_src[0], inbox_msg[0],
-                                               last_bcast[0], has_bcast[0], buf[0])
-
-
-@njit(cache=True)
-def apply_one(robots, fires, new_x, new_y, new_rho, inbox_n, ftab, compiled):
-    apply_env(robots[0], fires[0], new_x[0], new_y[0], new_rho[0], inbox_n[0], ftab, compiled)
-
-
-@njit(cache=True)
-def record_one(robots, P, gtab, compiled, g_values, col, metrics, series, traj):
-    record_env(robots[0], P, gtab, compiled, g_values[0], col, metrics[0], series[0], traj[0])
+        metrics[L.MT_OVERFLOW] += measure_broadcast_env(R, P, cell_start, cell_items, fires, ftab,
+                                                        gtab, rng, buf, inbox_n, inbox_src,
+                                                        inbox_msg, last_bcast, has_bcast)
+    else:
+        measure_env(R, P, cell_start, cell_items, fires, ftab, gtab, compiled, rng, buf)

@@ -24,7 +24,10 @@ NOISE_F = 13  # noise added to f at the last loop
 NOISE_G = 14  # noise added to g at the last loop
 N_IN_RANGE = 15  # robots in communication range at the last loop, itself included
 AHEAD = 16  # scratch: obstacle ahead this tick
-N_FIELDS = 17
+HEAD_COS = 17  # cos(heading), kept current
+HEAD_SIN = 18  # sin(heading)
+SAFE_UNTIL = 19  # no other robot can be within sense range before this tick
+N_FIELDS = 20
 
 FORWARD = 0.0
 TURN = 1.0
