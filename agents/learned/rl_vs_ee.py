@@ -271,10 +271,7 @@ def write_outputs(out: Path, rows: list[dict[str, Any]], summary: list[dict[str,
     return {k: str(v) for k, v in paths.items()}
 
 
-def main(argv: list[str] | None = None) -> int:
-    """``python -m agents.learned.rl_vs_ee --out DIR [--quick] [--retrain] ...``"""
-    p = argparse.ArgumentParser(prog="python -m agents.learned.rl_vs_ee", description=__doc__,
-                                formatter_class=argparse.RawDescriptionHelpFormatter)
+def _add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--out", required=True, metavar="DIR", help="output folder")
     p.add_argument("--quick", action="store_true",
                    help="small smoke-run sizes (5 seeds, 20 s, short training)")
@@ -284,17 +281,35 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--n-envs", type=int, default=None, help="training environments (x 20 robot slots)")
     p.add_argument("--retrain", action="store_true", help="train even where a matching model exists")
     p.add_argument("--no-progress", action="store_true")
-    args = p.parse_args(argv)
+
+
+def register(sub: argparse._SubParsersAction) -> None:
+    """``swarm-ta rl-vs-ee``: the same options as ``python -m agents.learned.rl_vs_ee``."""
+    p = sub.add_parser("rl-vs-ee", help="benchmark PPO against the four EE algorithms (two regimes); "
+                                         "write into DIR/rl_vs_ee so that `swarm-ta report DIR` includes it")
+    _add_arguments(p)
+    p.set_defaults(func=_run)
+
+
+def main(argv: list[str] | None = None) -> int:
+    """``python -m agents.learned.rl_vs_ee --out DIR [--quick] [--retrain] ...``"""
+    p = argparse.ArgumentParser(prog="python -m agents.learned.rl_vs_ee", description=__doc__,
+                                formatter_class=argparse.RawDescriptionHelpFormatter)
+    _add_arguments(p)
+    try:
+        return _run(p.parse_args(argv))
+    except ValueError as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return 2
+
+
+def _run(args: argparse.Namespace) -> int:
     base = QUICK if args.quick else BenchmarkConfig()
     changes = {k: v for k, v in (("seeds", args.seeds), ("timesteps_fixed", args.timesteps_fixed),
                                  ("timesteps_random", args.timesteps_random), ("n_envs", args.n_envs))
                if v is not None}
-    try:
-        cfg = BenchmarkConfig(**{**base.__dict__, **changes})
-        result = run_rl_vs_ee(args.out, cfg, retrain=args.retrain, progress=not args.no_progress)
-    except ValueError as exc:
-        print(f"error: {exc}", file=sys.stderr)
-        return 2
+    cfg = BenchmarkConfig(**{**base.__dict__, **changes})
+    result = run_rl_vs_ee(args.out, cfg, retrain=args.retrain, progress=not args.no_progress)
     print(Path(result["paths"]["markdown"]).read_text())
     print(f"wrote {', '.join(result['paths'].values())} in {result['wall_s']:.0f} s", file=sys.stderr)
     return 0

@@ -212,12 +212,38 @@ def build_report(root: Path) -> list[Block]:
     for res in sigma:
         blocks += _table1_blocks(res)
     blocks += _gap_blocks(results)
+    blocks += _learned_blocks(root)
     blocks += [Block("h2", "Differences from the paper"),
                Block("p", "Each statement is computed from the results above. SPEC section 8: where "
                           "the paper describes emergent behaviour in words, this model need not agree; "
                           "Scenarios 3.x are reconstructions (SPEC section 3).")]
     findings = differences({r.definition.id: r for r in results})
     blocks.append(Block("list", items=[f.markdown() for f in findings]))
+    return blocks
+
+
+def _learned_blocks(root: Path) -> list[Block]:
+    """The ``rl_vs_ee`` section (``swarm-ta rl-vs-ee --out DIR/rl_vs_ee``), when present:
+    its markdown split into blocks (headings, paragraphs, tables) and its figure."""
+    section = root / "rl_vs_ee" / "rl_vs_ee.md"
+    if not section.exists():
+        return []
+    blocks: list[Block] = []
+    for chunk in section.read_text().split("\n\n"):
+        chunk = chunk.strip()
+        if not chunk:
+            continue
+        if chunk.startswith("### "):
+            blocks.append(Block("h3", chunk[4:]))
+        elif chunk.startswith("## "):
+            blocks.append(Block("h2", chunk[3:]))
+        elif chunk.startswith("|"):
+            blocks.append(Block("md", chunk))
+        else:
+            blocks.append(Block("p", chunk))
+    figure = section.with_suffix(".png")
+    if figure.exists():
+        blocks.append(Block("img", figure.stem, path=figure.relative_to(root)))
     return blocks
 
 
