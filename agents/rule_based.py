@@ -191,6 +191,12 @@ def act_batch(prm, fires, x, pi, y, rho, inbox_n, inbox, ps, rng, out_x, out_y, 
                 out_x[b], out_y[b], out_rho[b])
 
 
+@njit(cache=True)
+def act_one(prm, fires, x, pi, y, rho, inbox_n, inbox, ps, rng, out_x, out_y, out_rho):
+    act_env(prm, fires[0], x[0], pi[0], y[0], rho[0], inbox_n[0], inbox[0], ps[0], rng[0],
+            out_x[0], out_y[0], out_rho[0])
+
+
 @njit(cache=True, parallel=True)
 def reset_batch(ps):
     for b in prange(ps.shape[0]):
@@ -226,6 +232,8 @@ class RuleBasedPolicy(Policy):
                                 self.affinity_scale], dtype=np.float64)
         self.state = np.zeros((0, N_PS, 0))
         self.rng = np.zeros((0, 4), dtype=np.uint64)
+        self._out = np.zeros((3, 0, 0))
+        self._act_k = act_batch
 
     def reset(self, n_envs: int, n_robots: int, seeds: Sequence[int]) -> None:
         if len(seeds) != n_envs:
@@ -233,15 +241,20 @@ class RuleBasedPolicy(Policy):
         self.state = np.zeros((n_envs, N_PS, n_robots))
         reset_batch(self.state)
         self.rng = seed_states(seeds)[1]
+        self._out = np.zeros((3, n_envs, n_robots))
+        self._act_k = act_one if n_envs == 1 else act_batch  # a parallel launch costs more than one env
 
     def act(self, view: LoopView) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """New (x, y, rho) for the firing robots; the returned arrays are the policy's own
+        buffers, valid until its next ``act``."""
         shape = view.genomes.shape
         if self.state.shape[0] != shape[0] or self.state.shape[2] != shape[1]:
             raise RuntimeError(f"policy was reset for {self.state.shape[0]} x {self.state.shape[2]} "
                                f"robots, called with {shape[0]} x {shape[1]}")
-        out_x, out_y, out_rho = np.empty(shape), np.empty(shape), np.empty(shape)
-        act_batch(self.params, view.fires, view.genomes, view.pi, view.msg_y, view.msg_rho,
-                  view.inbox_count, view.inbox_messages, self.state, self.rng, out_x, out_y, out_rho)
+        out_x, out_y, out_rho = self._out
+        self._act_k(self.params, view.fires, view.genomes, view.pi, view.msg_y, view.msg_rho,
+                    view.inbox_count, view.inbox_messages, self.state, self.rng, out_x, out_y,
+                    out_rho)
         return out_x, out_y, out_rho
 
     def describe(self) -> dict[str, object]:

@@ -59,6 +59,15 @@ def apply_batch(robots, fires, new_x, new_y, new_rho, inbox_n, ftab, compiled):
 
 
 @njit(cache=True, parallel=True)
+def end_tick_batch(robots, P, fires, new_x, new_y, new_rho, inbox_n, ftab, gtab, col, metrics,
+                   series, traj):
+    """apply + record (compiled landscapes) in one launch."""
+    for b in prange(robots.shape[0]):
+        apply_env(robots[b], fires[b], new_x[b], new_y[b], new_rho[b], inbox_n[b], ftab, True)
+        record_env(robots[b], P, gtab, True, 0.0, col, metrics[b], series[b], traj[b])
+
+
+@njit(cache=True, parallel=True)
 def record_batch(robots, P, gtab, compiled, g_values, col, metrics, series, traj):
     for b in prange(robots.shape[0]):
         record_env(robots[b], P, gtab, compiled, g_values[b], col, metrics[b], series[b], traj[b])
@@ -100,6 +109,13 @@ def broadcast_one(robots, P, fires, cell_start, cell_items, inbox_n, inbox_src, 
 @njit(cache=True)
 def apply_one(robots, fires, new_x, new_y, new_rho, inbox_n, ftab, compiled):
     apply_env(robots[0], fires[0], new_x[0], new_y[0], new_rho[0], inbox_n[0], ftab, compiled)
+
+
+@njit(cache=True)
+def end_tick_one(robots, P, fires, new_x, new_y, new_rho, inbox_n, ftab, gtab, col, metrics,
+                 series, traj):
+    apply_env(robots[0], fires[0], new_x[0], new_y[0], new_rho[0], inbox_n[0], ftab, True)
+    record_env(robots[0], P, gtab, True, 0.0, col, metrics[0], series[0], traj[0])
 
 
 @njit(cache=True)

@@ -148,6 +148,7 @@ class SwarmEngine:
         self._broadcast_k = K.broadcast_one if one else K.broadcast_batch
         self._apply_k = K.apply_one if one else K.apply_batch
         self._record_k = K.record_one if one else K.record_batch
+        self._end_k = K.end_tick_one if one else K.end_tick_batch
         self.tick = 0
         self.seeds: list[int] = []
         self._in_tick = False
@@ -204,13 +205,17 @@ class SwarmEngine:
         if new_x.shape != shape or new_y.shape != shape or new_rho.shape != shape:
             raise ValueError(f"end_tick needs arrays of shape {shape}, got {new_x.shape}, "
                              f"{new_y.shape}, {new_rho.shape}")
-        self._apply_k(s.robots, s.fires, new_x, new_y, new_rho, s.inbox_n, self.ftab, self.compiled)
-        if not self.compiled:
+        if self.compiled:  # apply and record in one kernel launch
+            self._end_k(s.robots, self.params, s.fires, new_x, new_y, new_rho, s.inbox_n, self.ftab,
+                        self.gtab, self.tick + 1, s.metrics, s.series, s.traj)
+            self.tick += 1
+        else:
+            self._apply_k(s.robots, s.fires, new_x, new_y, new_rho, s.inbox_n, self.ftab, False)
             fc = s.robots[:, L.F_CACHE, :]  # a view: assigning through it writes the state
             fc[s.fires] = self._f(s.robots[:, L.GENOME, :][s.fires])
-        self.tick += 1
+            self.tick += 1
+            self._record()
         self._in_tick = False
-        self._record()
 
     def _record(self) -> None:
         s = self.state
