@@ -10,7 +10,6 @@ from __future__ import annotations
 
 import argparse
 import importlib
-import os
 import sys
 
 _COMMANDS: dict[str, str] = {
@@ -56,10 +55,6 @@ def _unavailable(exc: ModuleNotFoundError) -> int:
 def main(argv: list[str] | None = None) -> int:
     """Entry point of the ``swarm-ta`` console script."""
     argv = sys.argv[1:] if argv is None else list(argv)
-    # numba's OpenMP workers sleep between parallel regions instead of spinning: on a busy
-    # machine spinning threads made each region cost ~7 ms (measured); set the variable
-    # yourself to override. Applied here, in the application, not at package import.
-    os.environ.setdefault("OMP_WAIT_POLICY", "PASSIVE")
     first = next((a for a in argv if not a.startswith("-")), None)
     parser = build_parser(first if first in _COMMANDS else None)
     args = parser.parse_args(argv)
