@@ -1,9 +1,10 @@
 """The compiled dynamics: ONE implementation of SPEC sections 1-2, per environment.
 
 Each ``*_env`` function advances one environment (its slices of the packed arrays of
-:mod:`swarm_ta_env.layout`); the ``*_batch`` functions run them over a batch in parallel
-(``prange`` over environments, which share nothing). Everything else (the engine class, the
-PettingZoo env, the SB3 adapter, the fused rule-based runner) calls these.
+:mod:`swarm_ta_env.layout`); the neighbour grid lives in :mod:`swarm_ta_env.grid`, the
+measurement and messages in :mod:`swarm_ta_env.comms`, and :mod:`swarm_ta_env.batch_kernels`
+runs them over a batch (``prange`` over environments, which share nothing). Everything else
+(the engine class, the PettingZoo env, the SB3 adapter, the fused rule-based runner) calls these.
 
 Order of one tick (tick k takes the world from t = k dt to (k + 1) dt):
   1. motion: every robot's obstacle flag is computed from the start-of-tick positions (and,
@@ -38,8 +39,14 @@ import numpy as np
 from numba import njit
 
 from swarm_ta_env import layout as L
-from swarm_ta_env.rng import exponential, normal, uniform_open
+from swarm_ta_env.comms import broadcast_env, measure_broadcast_env, measure_env
+from swarm_ta_env.grid import build_grid, gather
+from swarm_ta_env.rng import exponential, uniform_open
 from swarm_ta_env.scenarios import mixture_value
+
+__all__ = ["apply_env", "begin_tick_env", "broadcast_env", "build_grid", "clocks_env", "gather",
+           "measure_broadcast_env", "measure_env", "motion_env", "obstacle_ahead", "record_env",
+           "reset_env"]
 
 
 @njit(cache=True)
@@ -62,69 +69,6 @@ def reset_env(R: np.ndarray, P: np.ndarray, rng: np.ndarray) -> None:
         R[L.SAFE_UNTIL, i] = -1.0
         if P[L.P_SYNC] == 0.0:
             R[L.CLOCK, i] = exponential(rng, P[L.P_LOOP_MEAN])
-
-
-@njit(cache=True)
-def build_grid(R: np.ndarray, P: np.ndarray, cell_start: np.ndarray, cell_items: np.ndarray,
-               cell_of: np.ndarray) -> None:
-    """Bucket robots into square cells of width >= max(comm, sense range) (counting sort;
-    robots stay in index order inside a cell)."""
-    n = R.shape[1]
-    cw = P[L.P_CELL_W]
-    ncx = int(P[L.P_NCX])
-    ncell = ncx * ncx
-    for c in range(ncell + 1):
-        cell_start[c] = 0
-    for i in range(n):
-        cx = min(int(R[L.POS_X, i] / cw), ncx - 1)
-        cy = min(int(R[L.POS_Y, i] / cw), ncx - 1)
-        c = cx * ncx + cy
-        cell_of[i] = c
-        cell_start[c + 1] += 1
-    for c in range(ncell):
-        cell_start[c + 1] += cell_start[c]
-    # fill (cell_start[c] runs to the end of cell c), then shift the starts back
-    for i in range(n):
-        c = cell_of[i]
-        cell_items[cell_start[c]] = i
-        cell_start[c] += 1
-    for c in range(ncell, 0, -1):
-        cell_start[c] = cell_start[c - 1]
-    cell_start[0] = 0
-
-
-@njit(cache=True)
-def gather(R: np.ndarray, P: np.ndarray, cell_start: np.ndarray, cell_items: np.ndarray,
-           i: int, radius: float, buf: np.ndarray) -> int:
-    """Write into ``buf`` the indices (ascending) of the robots whose centre is within
-    ``radius`` (inclusive) of robot ``i``'s, ``i`` itself included; return their count.
-    ``radius`` must not exceed the cell width."""
-    cw = P[L.P_CELL_W]
-    ncx = int(P[L.P_NCX])
-    xi = R[L.POS_X, i]
-    yi = R[L.POS_Y, i]
-    cx = min(int(xi / cw), ncx - 1)
-    cy = min(int(yi / cw), ncx - 1)
-    r2 = radius * radius
-    k = 0
-    for gx in range(max(cx - 1, 0), min(cx + 2, ncx)):
-        for gy in range(max(cy - 1, 0), min(cy + 2, ncx)):
-            c = gx * ncx + gy
-            for t in range(cell_start[c], cell_start[c + 1]):
-                j = cell_items[t]
-                dx = R[L.POS_X, j] - xi
-                dy = R[L.POS_Y, j] - yi
-                if dx * dx + dy * dy <= r2:
-                    buf[k] = j
-                    k += 1
-    for a in range(1, k):  # insertion sort: lists are short
-        v = buf[a]
-        b = a - 1
-        while b >= 0 and buf[b] > v:
-            buf[b + 1] = buf[b]
-            b -= 1
-        buf[b + 1] = v
-    return k
 
 
 @njit(cache=True)
@@ -240,139 +184,6 @@ def clocks_env(R: np.ndarray, P: np.ndarray, tick: int, fires: np.ndarray, rng: 
         else:
             fires[i] = False
     return count
-
-
-@njit(cache=True, inline="always")
-def _measure_one(R, P, i, k, buf, ftab, gtab, compiled, rng) -> None:
-    """Step 4a for firing robot i whose ``k`` robots in range (itself included) are in buf."""
-    s = 0.0
-    for a in range(k):
-        s += R[L.GENOME, buf[a]]
-    xbar = s / k
-    R[L.XBAR_LOCAL, i] = xbar
-    R[L.N_IN_RANGE, i] = k
-    noise = P[L.P_NOISE]
-    if noise > 0.0:
-        R[L.NOISE_F, i] = normal(rng, 0.0, noise)
-        R[L.NOISE_G, i] = normal(rng, 0.0, noise)
-    if compiled:
-        w = P[L.P_W]
-        fv = mixture_value(ftab, R[L.GENOME, i]) + R[L.NOISE_F, i]
-        gv = mixture_value(gtab, xbar) + R[L.NOISE_G, i]
-        R[L.PI, i] = (1.0 - w) * fv + w * gv
-
-
-@njit(cache=True, inline="always")
-def _broadcast_one(R, i, k, buf, inbox_n, inbox_src, inbox_msg, last_bcast, has_bcast,
-                   deliver) -> int:
-    """Step 4b for firing robot i: record its broadcast and (``deliver``, the inbox model)
-    put it in the inboxes of the other robots in buf[:k]; return the messages dropped."""
-    last_bcast[i, L.M_X] = R[L.GENOME, i]
-    last_bcast[i, L.M_PI] = R[L.PI, i]
-    last_bcast[i, L.M_Y] = R[L.MSG_Y, i]
-    last_bcast[i, L.M_RHO] = R[L.MSG_RHO, i]
-    has_bcast[i] = True
-    if not deliver:
-        return 0
-    cap = inbox_src.shape[1]
-    dropped = 0
-    for a in range(k):
-        j = buf[a]
-        if j == i:
-            continue
-        m = inbox_n[j]
-        slot = m
-        for q in range(m):
-            if inbox_src[j, q] == i:
-                slot = q
-                break
-        if slot == m:
-            if m >= cap:
-                dropped += 1
-                continue
-            inbox_n[j] = m + 1
-            inbox_src[j, slot] = i
-        for f in range(L.N_MSG):
-            inbox_msg[j, slot, f] = last_bcast[i, f]
-    return dropped
-
-
-@njit(cache=True)
-def _snapshot_fill(R, P, cell_start, cell_items, fires, inbox_n, inbox_src, inbox_msg,
-                   last_bcast, has_bcast, buf) -> int:
-    """"snapshot" model, after all broadcasts: each firing robot's inbox is the last
-    broadcast of every robot now in range; returns the messages dropped."""
-    cap = inbox_src.shape[1]
-    dropped = 0
-    for i in range(R.shape[1]):
-        if not fires[i]:
-            continue
-        k = gather(R, P, cell_start, cell_items, i, P[L.P_COMM_R], buf)
-        m = 0
-        for a in range(k):
-            j = buf[a]
-            if j == i or not has_bcast[j]:
-                continue
-            if m >= cap:
-                dropped += 1
-                continue
-            inbox_src[i, m] = j
-            for f in range(L.N_MSG):
-                inbox_msg[i, m, f] = last_bcast[j, f]
-            m += 1
-        inbox_n[i] = m
-    return dropped
-
-
-@njit(cache=True)
-def measure_env(R: np.ndarray, P: np.ndarray, cell_start: np.ndarray, cell_items: np.ndarray,
-                fires: np.ndarray, ftab: np.ndarray, gtab: np.ndarray, compiled: bool,
-                rng: np.ndarray, buf: np.ndarray) -> None:
-    """Step 4a alone: local mean genome, noise draws and (compiled landscapes) Pi of the
-    firing robots (callable landscapes: Python computes Pi before :func:`broadcast_env`)."""
-    for i in range(R.shape[1]):
-        if fires[i]:
-            k = gather(R, P, cell_start, cell_items, i, P[L.P_COMM_R], buf)
-            _measure_one(R, P, i, k, buf, ftab, gtab, compiled, rng)
-
-
-@njit(cache=True)
-def broadcast_env(R: np.ndarray, P: np.ndarray, cell_start: np.ndarray, cell_items: np.ndarray,
-                  fires: np.ndarray, inbox_n: np.ndarray, inbox_src: np.ndarray,
-                  inbox_msg: np.ndarray, last_bcast: np.ndarray, has_bcast: np.ndarray,
-                  buf: np.ndarray) -> int:
-    """Step 4b alone: broadcasts of the firing robots into the inboxes; returns messages dropped."""
-    snapshot = P[L.P_SNAPSHOT] != 0.0
-    dropped = 0
-    for i in range(R.shape[1]):
-        if fires[i]:
-            k = 0 if snapshot else gather(R, P, cell_start, cell_items, i, P[L.P_COMM_R], buf)
-            dropped += _broadcast_one(R, i, k, buf, inbox_n, inbox_src, inbox_msg, last_bcast,
-                                      has_bcast, not snapshot)
-    if snapshot:
-        dropped += _snapshot_fill(R, P, cell_start, cell_items, fires, inbox_n, inbox_src,
-                                  inbox_msg, last_bcast, has_bcast, buf)
-    return dropped
-
-
-@njit(cache=True)
-def measure_broadcast_env(R, P, cell_start, cell_items, fires, ftab, gtab, rng, buf, inbox_n,
-                          inbox_src, inbox_msg, last_bcast, has_bcast) -> int:
-    """Steps 4a + 4b for compiled landscapes with ONE gather per firing robot (a robot's
-    message depends only on its own measurement, so measuring and broadcasting robot by robot
-    equals measuring all first); returns the messages dropped."""
-    snapshot = P[L.P_SNAPSHOT] != 0.0
-    dropped = 0
-    for i in range(R.shape[1]):
-        if fires[i]:
-            k = gather(R, P, cell_start, cell_items, i, P[L.P_COMM_R], buf)
-            _measure_one(R, P, i, k, buf, ftab, gtab, True, rng)
-            dropped += _broadcast_one(R, i, k, buf, inbox_n, inbox_src, inbox_msg, last_bcast,
-                                      has_bcast, not snapshot)
-    if snapshot:
-        dropped += _snapshot_fill(R, P, cell_start, cell_items, fires, inbox_n, inbox_src,
-                                  inbox_msg, last_bcast, has_bcast, buf)
-    return dropped
 
 
 @njit(cache=True)

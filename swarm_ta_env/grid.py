@@ -1,0 +1,74 @@
+"""The neighbour grid: robots bucketed into square cells at least as wide as the
+communication and sensing ranges, so a range query visits a 3 x 3 block of cells and the cost
+per robot does not grow with N at fixed density.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numba import njit
+
+from swarm_ta_env import layout as L
+
+
+@njit(cache=True)
+def build_grid(R: np.ndarray, P: np.ndarray, cell_start: np.ndarray, cell_items: np.ndarray,
+               cell_of: np.ndarray) -> None:
+    """Bucket robots into square cells of width >= max(comm, sense range) (counting sort;
+    robots stay in index order inside a cell)."""
+    n = R.shape[1]
+    cw = P[L.P_CELL_W]
+    ncx = int(P[L.P_NCX])
+    ncell = ncx * ncx
+    for c in range(ncell + 1):
+        cell_start[c] = 0
+    for i in range(n):
+        cx = min(int(R[L.POS_X, i] / cw), ncx - 1)
+        cy = min(int(R[L.POS_Y, i] / cw), ncx - 1)
+        c = cx * ncx + cy
+        cell_of[i] = c
+        cell_start[c + 1] += 1
+    for c in range(ncell):
+        cell_start[c + 1] += cell_start[c]
+    # fill (cell_start[c] runs to the end of cell c), then shift the starts back
+    for i in range(n):
+        c = cell_of[i]
+        cell_items[cell_start[c]] = i
+        cell_start[c] += 1
+    for c in range(ncell, 0, -1):
+        cell_start[c] = cell_start[c - 1]
+    cell_start[0] = 0
+
+
+@njit(cache=True)
+def gather(R: np.ndarray, P: np.ndarray, cell_start: np.ndarray, cell_items: np.ndarray,
+           i: int, radius: float, buf: np.ndarray) -> int:
+    """Write into ``buf`` the indices (ascending) of the robots whose centre is within
+    ``radius`` (inclusive) of robot ``i``'s, ``i`` itself included; return their count.
+    ``radius`` must not exceed the cell width."""
+    cw = P[L.P_CELL_W]
+    ncx = int(P[L.P_NCX])
+    xi = R[L.POS_X, i]
+    yi = R[L.POS_Y, i]
+    cx = min(int(xi / cw), ncx - 1)
+    cy = min(int(yi / cw), ncx - 1)
+    r2 = radius * radius
+    k = 0
+    for gx in range(max(cx - 1, 0), min(cx + 2, ncx)):
+        for gy in range(max(cy - 1, 0), min(cy + 2, ncx)):
+            c = gx * ncx + gy
+            for t in range(cell_start[c], cell_start[c + 1]):
+                j = cell_items[t]
+                dx = R[L.POS_X, j] - xi
+                dy = R[L.POS_Y, j] - yi
+                if dx * dx + dy * dy <= r2:
+                    buf[k] = j
+                    k += 1
+    for a in range(1, k):  # insertion sort: lists are short
+        v = buf[a]
+        b = a - 1
+        while b >= 0 and buf[b] > v:
+            buf[b + 1] = buf[b]
+            b -= 1
+        buf[b + 1] = v
+    return k
