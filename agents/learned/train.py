@@ -23,6 +23,7 @@ from typing import Any
 import numpy as np
 from stable_baselines3 import PPO, SAC
 from stable_baselines3.common.callbacks import BaseCallback, CallbackList
+from stable_baselines3.common.logger import Logger
 from stable_baselines3.common.vec_env import VecMonitor
 
 from agents.learned.landscapes import LANDSCAPE_FAMILIES, LandscapeFamily
@@ -114,7 +115,11 @@ def build_model(algo: str, env: Any, seed: int, hyperparams: dict[str, Any] | No
     params = {**DEFAULT_HYPERPARAMS[algo], **(hyperparams or {})}
     if algo == "ppo":  # a minibatch larger than the rollout would only be truncated
         params["batch_size"] = min(params["batch_size"], params["n_steps"] * env.num_envs)
-    return ALGORITHMS[algo]("MlpPolicy", env, seed=seed, device="cpu", verbose=0, **params)
+    model = ALGORITHMS[algo]("MlpPolicy", env, seed=seed, device="cpu", verbose=0, **params)
+    # verbose=0 still makes SB3 create an empty tempdir/SB3-<date> folder on every learn();
+    # progress is reported by our own callbacks and the VecMonitor CSV instead
+    model.set_logger(Logger(folder=None, output_formats=[]))
+    return model
 
 
 def train(algo: str = "ppo", scenario: str = "scenario1", w: float = 0.5, *,
