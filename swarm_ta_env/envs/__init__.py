@@ -1,14 +1,5 @@
 """Multi-agent environment adapters over :class:`swarm_ta_env.SwarmEngine` (no dynamics here).
 
-The public, versioned entry point is :mod:`swarm_ta_env.swarm_task_allocation_v0`.
+The public, versioned entry point is :mod:`swarm_ta_env.swarm_task_allocation_v0`; the
+implementation is :mod:`swarm_ta_env.envs.swarm_task_allocation`.
 """
-
-from swarm_ta_env.envs.swarm_task_allocation import (
-    SwarmTaskAllocationEnv,
-    decode_observation,
-    env,
-    parallel_env,
-    raw_env,
-)
-
-__all__ = ["SwarmTaskAllocationEnv", "decode_observation", "env", "parallel_env", "raw_env"]

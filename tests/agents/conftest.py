@@ -6,26 +6,13 @@ distinct argument set and session (the emergent-behaviour tests share their 20-s
 
 from __future__ import annotations
 
-from collections.abc import Callable, Iterator
+from collections.abc import Callable
 from typing import Any
 
-import numba
 import pytest
 
 from agents.loop import EpisodeResults, run_episodes
 from swarm_ta_env import WorldConfig
-
-
-@pytest.fixture
-def one_numba_thread() -> Iterator[None]:
-    """(Used by this folder's policy and loop tests, not autouse: sub-folders have their own
-    needs.) Tiny batches gain nothing from threads, and on a loaded 2-core machine every parallel
-    launch can cost milliseconds of thread wake-up (the engine path launches several per tick).
-    Results do not depend on the thread count (environments share nothing)."""
-    old = numba.get_num_threads()
-    numba.set_num_threads(1)
-    yield
-    numba.set_num_threads(old)
 
 
 @pytest.fixture(scope="session")

@@ -20,14 +20,7 @@ from swarm_ta_env.reference import ReferenceSwarm
 SEEDS = [3, 17, 2024]
 
 
-@pytest.fixture(autouse=True)
-def _one_numba_thread():
-    """Tiny batches gain nothing from threads, and on a loaded machine every parallel launch
-    can cost ~20 ms of thread wake-up; the thread-count test sets its own counts."""
-    old = numba.get_num_threads()
-    numba.set_num_threads(1)
-    yield
-    numba.set_num_threads(old)
+pytestmark = pytest.mark.usefixtures("one_numba_thread")
 
 
 def toy_policy(x: float, pi: float, y: float, rho: float,

@@ -9,21 +9,13 @@ from __future__ import annotations
 
 import math
 
-import numba
 import numpy as np
 import pytest
 
 from swarm_ta_env import SwarmEngine, WorldConfig
 from swarm_ta_env import layout as L
 
-
-@pytest.fixture(autouse=True)
-def _one_numba_thread():
-    """Small batches gain nothing from threads (and a loaded machine makes launches slow)."""
-    old = numba.get_num_threads()
-    numba.set_num_threads(1)
-    yield
-    numba.set_num_threads(old)
+pytestmark = pytest.mark.usefixtures("one_numba_thread")
 
 
 def keep_genomes(engine: SwarmEngine) -> None:

@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import math
 
-import numba
 import numpy as np
 import pytest
 
@@ -76,12 +75,7 @@ def user_scenario(noise_std: float = 0.0) -> Scenario:
                     g=lambda xb: np.exp(-(((xb - 0.7) / 0.3) ** 2)), noise_std=noise_std)
 
 
-@pytest.fixture(autouse=True)
-def _one_numba_thread():
-    old = numba.get_num_threads()
-    numba.set_num_threads(1)
-    yield
-    numba.set_num_threads(old)
+pytestmark = pytest.mark.usefixtures("one_numba_thread")
 
 
 @pytest.mark.parametrize("scenario", ["user", "user_noisy", "scenario2", "scenario3_2_noisy"])
