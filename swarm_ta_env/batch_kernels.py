@@ -12,25 +12,17 @@ from swarm_ta_env.kernels import (
     apply_env,
     begin_tick_env,
     broadcast_env,
-    build_grid,
     record_env,
-    reset_env,
+    start_env,
 )
-from swarm_ta_env.scenarios import mixture_value
 
 
 @njit(cache=True, parallel=True)
 def reset_batch(robots, P, rng, cell_start, cell_items, cell_of, inbox_n, has_bcast, metrics,
                 ftab, compiled):
     for b in prange(robots.shape[0]):
-        reset_env(robots[b], P, rng[b])
-        build_grid(robots[b], P, cell_start[b], cell_items[b], cell_of[b])
-        inbox_n[b, :] = 0
-        has_bcast[b, :] = False
-        metrics[b, :] = 0.0
-        if compiled:
-            for i in range(robots.shape[2]):
-                robots[b, L.F_CACHE, i] = mixture_value(ftab, robots[b, L.GENOME, i])
+        start_env(robots[b], P, rng[b], cell_start[b], cell_items[b], cell_of[b], inbox_n[b],
+                  has_bcast[b], metrics[b], ftab, compiled)
 
 
 @njit(cache=True, parallel=True)
@@ -80,14 +72,8 @@ def record_batch(robots, P, gtab, compiled, g_values, col, metrics, series, traj
 @njit(cache=True)
 def reset_one(robots, P, rng, cell_start, cell_items, cell_of, inbox_n, has_bcast, metrics, ftab,
               compiled):
-    reset_env(robots[0], P, rng[0])
-    build_grid(robots[0], P, cell_start[0], cell_items[0], cell_of[0])
-    inbox_n[0, :] = 0
-    has_bcast[0, :] = False
-    metrics[0, :] = 0.0
-    if compiled:
-        for i in range(robots.shape[2]):
-            robots[0, L.F_CACHE, i] = mixture_value(ftab, robots[0, L.GENOME, i])
+    start_env(robots[0], P, rng[0], cell_start[0], cell_items[0], cell_of[0], inbox_n[0],
+              has_bcast[0], metrics[0], ftab, compiled)
 
 
 @njit(cache=True)

@@ -46,7 +46,7 @@ from swarm_ta_env.scenarios import mixture_value
 
 __all__ = ["apply_env", "begin_tick_env", "broadcast_env", "build_grid", "clocks_env", "gather",
            "measure_broadcast_env", "measure_env", "motion_env", "obstacle_ahead", "record_env",
-           "reset_env"]
+           "reset_env", "start_env"]
 
 
 @njit(cache=True)
@@ -69,6 +69,22 @@ def reset_env(R: np.ndarray, P: np.ndarray, rng: np.ndarray) -> None:
         R[L.SAFE_UNTIL, i] = -1.0
         if P[L.P_SYNC] == 0.0:
             R[L.CLOCK, i] = exponential(rng, P[L.P_LOOP_MEAN])
+
+
+@njit(cache=True)
+def start_env(R: np.ndarray, P: np.ndarray, rng: np.ndarray, cell_start: np.ndarray,
+              cell_items: np.ndarray, cell_of: np.ndarray, inbox_n: np.ndarray,
+              has_bcast: np.ndarray, metrics: np.ndarray, ftab: np.ndarray, compiled: bool) -> None:
+    """A new episode for one environment: initial robots (:func:`reset_env`), the grid, empty
+    inboxes, zeroed metrics, and (compiled landscapes) the f(x_n) cache."""
+    reset_env(R, P, rng)
+    build_grid(R, P, cell_start, cell_items, cell_of)
+    inbox_n[:] = 0
+    has_bcast[:] = False
+    metrics[:] = 0.0
+    if compiled:
+        for i in range(R.shape[1]):
+            R[L.F_CACHE, i] = mixture_value(ftab, R[L.GENOME, i])
 
 
 @njit(cache=True)

@@ -57,7 +57,7 @@ from swarm_ta_env.config import WorldConfig, check_range
 from swarm_ta_env.engine import SwarmEngine
 from swarm_ta_env.metrics import episode_metrics
 from swarm_ta_env.rng import seed_states
-from swarm_ta_env.scenarios import Scenario, make_scenario, mixture_value
+from swarm_ta_env.scenarios import Scenario, make_scenario
 
 SEED_LIMIT = 2**62
 TRAIN_WORLD = WorldConfig(control="sync", control_period_s=0.1)
@@ -69,15 +69,10 @@ def _reset_and_first_loop(robots, P, rng, fires, cell_start, cell_items, cell_of
                           traj, ftab, gtab):
     for b in prange(robots.shape[0]):
         R = robots[b]
-        K.reset_env(R, P[b], rng[b])
-        K.build_grid(R, P[b], cell_start[b], cell_items[b], cell_of[b])
-        inbox_n[b, :] = 0
-        has_bcast[b, :] = False
-        metrics[b, :] = 0.0
+        K.start_env(R, P[b], rng[b], cell_start[b], cell_items[b], cell_of[b], inbox_n[b],
+                    has_bcast[b], metrics[b], ftab[b], True)
         series[b, :, :] = 0.0
         fires[b, :] = False
-        for i in range(R.shape[1]):
-            R[L.F_CACHE, i] = mixture_value(ftab[b], R[L.GENOME, i])
         K.record_env(R, P[b], gtab[b], True, 0.0, 0, metrics[b], series[b], traj[b])
         K.begin_tick_env(R, P[b], 0, fires[b], rng[b], cell_start[b], cell_items[b], cell_of[b],
                          inbox_n[b], inbox_src[b], inbox_msg[b], last_bcast[b], has_bcast[b],
