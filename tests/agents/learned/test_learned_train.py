@@ -13,8 +13,8 @@ from stable_baselines3.common.vec_env import VecMonitor
 
 from agents.learned.train import build_model, learning_curve, train
 from agents.learned.vec_env import SwarmVecEnv
+from swarm_ta.cli import main
 from swarm_ta_env import WorldConfig
-from swarm_ta_env.cli import main
 
 TINY_PPO = {"n_steps": 16, "batch_size": 64, "n_epochs": 2}
 

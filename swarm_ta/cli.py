@@ -13,7 +13,7 @@ import importlib
 import sys
 
 _COMMANDS: dict[str, str] = {
-    "demo": "swarm_ta_env.demo:register",
+    "demo": "swarm_ta.demo:register",
     "run": "agents.cli:register_run",
     "animate": "agents.cli:register_animate",
     "bench": "benchmarks.cli:register",
