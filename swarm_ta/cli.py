@@ -22,7 +22,7 @@ _COMMANDS: dict[str, str] = {
     "reproduce": "benchmarks.experiments.cli:register_reproduce",
     "report": "benchmarks.experiments.cli:register_report",
     "train": "agents.learned.cli:register_train",
-    "rl-vs-ee": "agents.learned.rl_vs_ee:register",
+    "rl-vs-ee": "benchmarks.experiments.rl_vs_ee:register",
 }
 
 

@@ -6,7 +6,7 @@
 
 Writes MODEL.zip (settings inside), MODEL.json (the same settings and timings, to read),
 MODEL.monitor.csv (VecMonitor episode log) and MODEL.png (learning curve). The PPO vs EE
-benchmark is a separate entry point: ``python -m agents.learned.rl_vs_ee --out DIR``.
+benchmark is a separate entry point: ``python -m benchmarks.experiments.rl_vs_ee --out DIR``.
 """
 
 from __future__ import annotations

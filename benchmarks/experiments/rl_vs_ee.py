@@ -1,7 +1,7 @@
 """Benchmark ``rl_vs_ee``: PPO against the paper's four EE algorithms, in two regimes.
 
-    python -m agents.learned.rl_vs_ee --out DIR        (about 10-20 min on 2 cores)
-    python -m agents.learned.rl_vs_ee --out DIR --quick  (a smoke run of a few minutes)
+    python -m benchmarks.experiments.rl_vs_ee --out DIR        (about 10-20 min on 2 cores)
+    python -m benchmarks.experiments.rl_vs_ee --out DIR --quick  (a smoke run of a few minutes)
 
 Regimes (every number in the outputs says which one it comes from):
 
@@ -284,7 +284,7 @@ def _add_arguments(p: argparse.ArgumentParser) -> None:
 
 
 def register(sub: argparse._SubParsersAction) -> None:
-    """``swarm-ta rl-vs-ee``: the same options as ``python -m agents.learned.rl_vs_ee``."""
+    """``swarm-ta rl-vs-ee``: the same options as ``python -m benchmarks.experiments.rl_vs_ee``."""
     p = sub.add_parser("rl-vs-ee", help="benchmark PPO against the four EE algorithms (two regimes); "
                                          "write into DIR/rl_vs_ee so that `swarm-ta report DIR` includes it")
     _add_arguments(p)
@@ -292,8 +292,8 @@ def register(sub: argparse._SubParsersAction) -> None:
 
 
 def main(argv: list[str] | None = None) -> int:
-    """``python -m agents.learned.rl_vs_ee --out DIR [--quick] [--retrain] ...``"""
-    p = argparse.ArgumentParser(prog="python -m agents.learned.rl_vs_ee", description=__doc__,
+    """``python -m benchmarks.experiments.rl_vs_ee --out DIR [--quick] [--retrain] ...``"""
+    p = argparse.ArgumentParser(prog="python -m benchmarks.experiments.rl_vs_ee", description=__doc__,
                                 formatter_class=argparse.RawDescriptionHelpFormatter)
     _add_arguments(p)
     try:

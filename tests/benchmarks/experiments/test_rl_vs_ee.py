@@ -1,5 +1,5 @@
-"""The rl_vs_ee benchmark's bookkeeping (agents/learned/rl_vs_ee.py); the full run is a
-benchmark (python -m agents.learned.rl_vs_ee --out DIR), not a test."""
+"""The rl_vs_ee benchmark's bookkeeping (benchmarks/experiments/rl_vs_ee.py); the full run is a
+benchmark (python -m benchmarks.experiments.rl_vs_ee --out DIR), not a test."""
 
 from __future__ import annotations
 
@@ -7,7 +7,7 @@ from pathlib import Path
 
 import pytest
 
-from agents.learned.rl_vs_ee import PPO_RANDOM, BenchmarkConfig, main, markdown, plot, summarise
+from benchmarks.experiments.rl_vs_ee import PPO_RANDOM, BenchmarkConfig, main, markdown, plot, summarise
 
 
 def _rows() -> list[dict]:
