@@ -17,6 +17,7 @@ import sys
 from typing import Any
 
 from agents.learned.landscapes import LANDSCAPE_FAMILIES
+from agents.learned.model_file import ALGORITHM_NAMES
 from agents.learned.observation import ACTION_MODES, ActionSettings, ObservationSettings
 from swarm_ta_env.config import check_range
 from swarm_ta_env.scenarios import scenario_names
@@ -24,11 +25,9 @@ from swarm_ta_env.scenarios import scenario_names
 
 def register_train(subparsers: Any) -> argparse.ArgumentParser:
     """Add the ``train`` subcommand to the ``swarm-ta`` dispatcher."""
-    from agents.learned.train import ALGORITHMS
-
     p = subparsers.add_parser("train", help="train a learned (SB3) swarm policy",
                               description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    p.add_argument("--algo", choices=tuple(ALGORITHMS), default="ppo", help="ppo (default) or sac")
+    p.add_argument("--algo", choices=ALGORITHM_NAMES, default="ppo", help="ppo (default) or sac")
     p.add_argument("--scenario", default="scenario1", metavar="NAME",
                    help=f"training landscape, one of {', '.join(scenario_names())} (default scenario1)")
     p.add_argument("--w", type=float, default=0.5, help="weight of g in Pi, in [0, 1] (default 0.5)")

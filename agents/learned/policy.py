@@ -24,8 +24,6 @@ trained, so loading rebuilds exactly the encoder the model was trained with.
 
 from __future__ import annotations
 
-import json
-import zipfile
 from collections.abc import Sequence
 from pathlib import Path
 from typing import Any, Protocol
@@ -33,10 +31,9 @@ from typing import Any, Protocol
 import numpy as np
 
 from agents.base import LoopView, Policy
+from agents.learned.model_file import ALGORITHM_NAMES, read_metadata, sb3_class
 from agents.learned.observation import ActionSettings, ObservationHistory, ObservationSettings, encode_batch
 
-METADATA_ENTRY = "swarm_ta_learned.json"
-METADATA_VERSION = 1
 NOISE_STREAM = 0x1EA2  # second SeedSequence word of the action-noise streams
 
 
@@ -130,29 +127,6 @@ def _gaussian_of(model: Any) -> Any:
     return mean_std
 
 
-def write_metadata(path: str | Path, metadata: dict[str, Any]) -> None:
-    """Store ``metadata`` (JSON-serialisable) inside the saved model zip at ``path``."""
-    with zipfile.ZipFile(path, "a") as archive:
-        if METADATA_ENTRY in archive.namelist():
-            raise ValueError(f"{path} already holds {METADATA_ENTRY}; save the model afresh")
-        archive.writestr(METADATA_ENTRY, json.dumps({"version": METADATA_VERSION, **metadata}, indent=2))
-
-
-def read_metadata(path: str | Path) -> dict[str, Any]:
-    """The settings saved inside a model zip by :func:`write_metadata`."""
-    path = Path(path)
-    if not path.is_file():
-        raise ValueError(f"model file {str(path)!r} does not exist")
-    try:
-        with zipfile.ZipFile(path) as archive:
-            if METADATA_ENTRY not in archive.namelist():
-                raise ValueError(f"{path} is not a swarm-ta model (no {METADATA_ENTRY}); train it "
-                                 "with swarm-ta train")
-            return json.loads(archive.read(METADATA_ENTRY))
-    except zipfile.BadZipFile as exc:
-        raise ValueError(f"{path} is not a model zip file: {exc}") from exc
-
-
 def load_sb3_policy(path: str | Path, deterministic: bool | None = None,
                     device: str = "cpu") -> LearnedPolicy:
     """Load a model saved by :func:`agents.learned.train.train` as a :class:`LearnedPolicy`.
@@ -163,14 +137,12 @@ def load_sb3_policy(path: str | Path, deterministic: bool | None = None,
             (True unless it was trained with ``deterministic_eval=False``).
         device: torch device of the loaded network.
     """
-    from agents.learned.train import ALGORITHMS  # SB3 and torch load here, not at import
-
     meta = read_metadata(path)
     algo = meta.get("algo")
-    if algo not in ALGORITHMS:
+    if algo not in ALGORITHM_NAMES:
         raise ValueError(f"{path}: unknown algorithm {algo!r} in its metadata; "
-                         f"known: {', '.join(ALGORITHMS)}")
-    model = ALGORITHMS[algo].load(str(path), device=device)
+                         f"known: {', '.join(ALGORITHM_NAMES)}")
+    model = sb3_class(algo).load(str(path), device=device)  # SB3 and torch load here, not at import
     observation = ObservationSettings(**meta["observation"])
     action = ActionSettings(**meta["action"])
     expected = (observation.size,)

@@ -21,19 +21,17 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
-from stable_baselines3 import PPO, SAC
 from stable_baselines3.common.callbacks import BaseCallback, CallbackList
 from stable_baselines3.common.logger import Logger
 from stable_baselines3.common.vec_env import VecMonitor
 
 from agents.learned.landscapes import LANDSCAPE_FAMILIES, LandscapeFamily
+from agents.learned.model_file import ALGORITHM_NAMES, sb3_class, write_metadata
 from agents.learned.observation import ActionSettings, ObservationSettings
-from agents.learned.policy import write_metadata
 from agents.learned.vec_env import TRAIN_WORLD, SwarmVecEnv
 from swarm_ta_env.config import WorldConfig, check_choice, check_range
 from swarm_ta_env.scenarios import make_scenario
 
-ALGORITHMS: dict[str, Any] = {"ppo": PPO, "sac": SAC}
 # Defaults chosen for this problem (short credit assignment: a genome change shows in the
 # next loop's Pi) and for a 2-core CPU: large rollouts, few epochs, small networks.
 DEFAULT_HYPERPARAMS: dict[str, dict[str, Any]] = {
@@ -111,11 +109,11 @@ class TrainResult:
 def build_model(algo: str, env: Any, seed: int, hyperparams: dict[str, Any] | None = None) -> Any:
     """An untrained SB3 model of ``algo`` ("ppo" or "sac") on ``env`` with this module's
     defaults updated by ``hyperparams``."""
-    check_choice("algo", algo, tuple(ALGORITHMS))
+    check_choice("algo", algo, ALGORITHM_NAMES)
     params = {**DEFAULT_HYPERPARAMS[algo], **(hyperparams or {})}
     if algo == "ppo":  # a minibatch larger than the rollout would only be truncated
         params["batch_size"] = min(params["batch_size"], params["n_steps"] * env.num_envs)
-    model = ALGORITHMS[algo]("MlpPolicy", env, seed=seed, device="cpu", verbose=0, **params)
+    model = sb3_class(algo)("MlpPolicy", env, seed=seed, device="cpu", verbose=0, **params)
     # verbose=0 still makes SB3 create an empty tempdir/SB3-<date> folder on every learn();
     # progress is reported by our own callbacks and the VecMonitor CSV instead
     model.set_logger(Logger(folder=None, output_formats=[]))
@@ -144,7 +142,7 @@ def train(algo: str = "ppo", scenario: str = "scenario1", w: float = 0.5, *,
             mean action (True) or sampled from the trained Gaussian (False, PPO only).
         progress: tqdm bar. plot: draw the learning curve beside the model.
     """
-    check_choice("algo", algo, tuple(ALGORITHMS))
+    check_choice("algo", algo, ALGORITHM_NAMES)
     check_range("timesteps", timesteps, 1, integer=True)
     check_range("seed", seed, 0, integer=True)
     if not deterministic_eval and algo != "ppo":

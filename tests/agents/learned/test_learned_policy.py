@@ -10,8 +10,9 @@ import numpy as np
 import pytest
 
 from agents.base import LoopView
+from agents.learned.model_file import read_metadata
 from agents.learned.observation import ObservationHistory, ObservationSettings, encode_batch
-from agents.learned.policy import LearnedPolicy, load_sb3_policy, read_metadata
+from agents.learned.policy import LearnedPolicy, load_sb3_policy
 from agents.learned.train import train
 from agents.loop import run_episodes
 from agents.registry import make_policy
