@@ -12,47 +12,30 @@ from __future__ import annotations
 
 import itertools
 from collections.abc import Callable
-from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
 import pandas as pd
 from scipy import stats
 
-from benchmarks.experiments.tables import algorithm_order, label, summarize
+from benchmarks.experiments.findings import (
+    AFF,
+    BASE,
+    BI,
+    EE,
+    IRW,
+    PAPER4,
+    RECON,
+    WORDING,
+    Finding,
+    alg_text,
+    means_by,
+    quick_note,
+)
+from benchmarks.experiments.tables import algorithm_order, label
 
-EE = ("baseline_ee", "affinity_ee")
-IRW, BASE, AFF, BI = "individual_random_walk", "baseline_ee", "affinity_ee", "biobjective_ee"
-PAPER4 = (IRW, BASE, AFF, BI)
 CONSENSUS_STD = 0.05
 AROUND = 0.1
-WORDING = ("SPEC section 8: where the paper describes emergent behaviour in words this model need "
-           "not agree; the algorithms follow SPEC section 4's readings of the pseudo-code")
-RECON = "Scenarios 3.x are reconstructions (SPEC section 3): the paper's Table 3 is missing"
-
-
-@dataclass
-class Finding:
-    """One checked claim: what the paper says, what we measured, the verdict, a reason."""
-
-    experiment: str
-    topic: str
-    paper: str
-    ours: str
-    agrees: bool | None
-    reason: str = ""
-
-    def markdown(self) -> str:
-        """One list item."""
-        verdict = {True: "agrees", False: "**differs**", None: "not checked"}[self.agrees]
-        text = f"**{self.experiment} — {self.topic}** ({verdict}). Paper: {self.paper} Ours: {self.ours}"
-        if self.agrees is False and self.reason:
-            text += f" Likely reason: {self.reason}."
-        return text
-
-
-def _m(df: pd.DataFrame, metric: str, by: list[str]) -> pd.DataFrame:
-    return summarize(df, [metric], by)
 
 
 def _per_alg(df: pd.DataFrame, metric: str, mask: Any = None) -> dict[str, float]:
@@ -61,16 +44,8 @@ def _per_alg(df: pd.DataFrame, metric: str, mask: Any = None) -> dict[str, float
     return {a: float(means[a]) for a in algorithm_order(list(means.index))}
 
 
-def _fmt(d: dict[str, float], digits: int = 2) -> str:
-    return ", ".join(f"{label(a)} {v:.{digits}f}" for a, v in d.items())
-
-
 def _has(df: pd.DataFrame, algs: tuple[str, ...]) -> bool:
     return set(algs) <= set(df["algorithm"].unique())
-
-
-def _note(res: Any) -> str:
-    return " (quick variant: few seeds, short runs)" if res.definition.variant == "quick" else ""
 
 
 # ----------------------------------------------------------------------------- Scenario 1
@@ -83,21 +58,21 @@ def check_w_sweep_s1(res: Any) -> list[Finding]:
         gaps = _per_alg(df, "optimality_gap", df["w"] >= 0.3)
         out.append(Finding(eid, "closeness to the Pareto front (Fig. 2, 3)",
                            "Bi-objective EE's peaks are very close to the front, closer than the others.",
-                           "mean optimality gap at w >= 0.3: " + _fmt(gaps) + _note(res) + ".",
+                           "mean optimality gap at w >= 0.3: " + alg_text(gaps) + quick_note(res) + ".",
                            min(gaps, key=gaps.get) == BI, WORDING))
     mid = (df["w"] >= 0.3) & (df["w"] < 0.7)
     skew = {a: float((s["peak_local"] - s["peak_global"]).mean()) for a, s in df[mid].groupby("algorithm")}
     out.append(Finding(eid, "Baseline EE favours local fitness (Fig. 2)",
                        "Baseline EE's peaks cluster at high local, low global fitness except at w > 0.7.",
-                       "mean (peak L - peak G) at 0.3 <= w < 0.7: " + _fmt(skew) + ".",
+                       "mean (peak L - peak G) at 0.3 <= w < 0.7: " + alg_text(skew) + ".",
                        skew[BASE] > 0 and skew[BASE] > skew[BI], WORDING))
-    conv = _m(df, "convergence_time", ["algorithm", "w"])
+    conv = means_by(df, "convergence_time", ["algorithm", "w"])
     piv = conv.pivot(index="w", columns="algorithm", values="convergence_time_mean")
     slope = float(np.polyfit(piv.index, piv[IRW], 1)[0])
     means = {a: float(piv[a].mean()) for a in piv.columns}
     out.append(Finding(eid, "convergence of individual random walk (Fig. 4a)",
                        "it is usually slower than the others and its convergence time grows with w.",
-                       f"mean convergence time over w (s): {_fmt(means, 1)}; its slope "
+                       f"mean convergence time over w (s): {alg_text(means, 1)}; its slope "
                        f"{slope:+.1f} s per unit w.",
                        max(means, key=means.get) == IRW and slope > 0, WORDING))
     fastest = float((piv.idxmin(axis=1) == BASE).mean())
@@ -116,7 +91,7 @@ def check_w_sweep_s1(res: Any) -> list[Finding]:
 
 def _best_mean_total(df: pd.DataFrame, eid: str, w_lo: float, w_hi: float, fig: str,
                      res: Any) -> list[Finding]:
-    s = _m(df, "mean_total", ["scenario", "algorithm", "w"])
+    s = means_by(df, "mean_total", ["scenario", "algorithm", "w"])
     out = []
     for scen, sub in s.groupby("scenario"):
         piv = sub.pivot(index="w", columns="algorithm", values="mean_total_mean")
@@ -127,7 +102,7 @@ def _best_mean_total(df: pd.DataFrame, eid: str, w_lo: float, w_hi: float, fig: 
         out.append(Finding(eid, f"Bi-objective EE's mean total, {scen} ({fig})",
                            f"Bi-objective EE outperforms the others at w from {w_lo:g} to {w_hi:g}.",
                            f"it has the highest mean total at {100 * share:.0f}% of those w values; mean "
-                           f"margin over the best other {margin:+.2f}{_note(res)}.", share > 0.5,
+                           f"margin over the best other {margin:+.2f}{quick_note(res)}.", share > 0.5,
                            RECON if scen.startswith("scenario3") else WORDING))
     return out
 
@@ -142,13 +117,13 @@ def check_w_sweep_s2(res: Any) -> list[Finding]:
     out.append(Finding(eid, "very low w (Fig. 7)",
                        "individual random walk fails to reach the optimal local fitness of about 20, "
                        "unlike Baseline EE and Bi-objective EE.",
-                       "mean peak local fitness at w <= 0.1: " + _fmt(low) + ".",
+                       "mean peak local fitness at w <= 0.1: " + alg_text(low) + ".",
                        low[IRW] < low[BASE] and low[IRW] < low[BI], WORDING))
     if "optimality_gap" in df:
         gaps = _per_alg(df, "optimality_gap", df["w"] >= 0.3)
         out.append(Finding(eid, "higher global fitness as w grows (Fig. 6, 7)",
                            "Bi-objective EE significantly outperforms the other algorithms.",
-                           "mean optimality gap at w >= 0.3: " + _fmt(gaps) + _note(res) + ".",
+                           "mean optimality gap at w >= 0.3: " + alg_text(gaps) + quick_note(res) + ".",
                            min(gaps, key=gaps.get) == BI, WORDING))
     return out
 
@@ -183,7 +158,7 @@ def check_genomes_s2(res: Any) -> list[Finding]:
             reason += (f"; with affinity_scale {scale:g} the factor exp(-|x_n - x_m| / {scale:g}) stays "
                        f"above {np.exp(-1 / scale):.2f} over the whole genome range, a weak bias, so "
                        "this variant copies much like Baseline EE")
-        out.append(Finding(eid, f"{label(alg)} at w = 0.5 (Fig. 8, 9)", claim, ours + _note(res) + ".",
+        out.append(Finding(eid, f"{label(alg)} at w = 0.5 (Fig. 8, 9)", claim, ours + quick_note(res) + ".",
                            ok, reason))
     return out
 
@@ -213,7 +188,7 @@ def check_sparse(res: Any, full: Any) -> list[Finding]:
                     "Baseline EE and EE with affinity bias lose much performance; Bi-objective EE keeps "
                     "a high performance (with some drop).",
                     "change of the mean peak total fitness (over w) from range 0.5 m to 0.1 m: "
-                    + ", ".join(f"{label(a)} {v:+.1f}%" for a, v in change.items()) + _note(res) + ".",
+                    + ", ".join(f"{label(a)} {v:+.1f}%" for a, v in change.items()) + quick_note(res) + ".",
                     ok, WORDING)]
 
 
@@ -230,12 +205,12 @@ def check_long_term(res: Any) -> list[Finding]:
         out.append(Finding(eid, f"EE variants vs random walk, {scen} (Fig. 12)",
                            "Baseline EE and EE with affinity bias beat individual random walk at small w "
                            "and are overtaken at medium and large w.",
-                           "mean total at w < 0.3: " + _fmt(small) + "; at w >= 0.5: " + _fmt(large) + ".",
+                           f"mean total at w < 0.3: {alg_text(small)}; at w >= 0.5: {alg_text(large)}.",
                            ok, RECON + _initial_split_note(scen)))
         mid = _per_alg(d, "mean_total", (d["w"] >= 0.3) & (d["w"] < 0.7))
         aff_gain[scen] = mid[AFF] - mid[BASE]
         hi = d[d["w"] >= 0.3]
-        piv = _m(hi, "mean_total", ["algorithm", "w"]).pivot(index="w", columns="algorithm",
+        piv = means_by(hi, "mean_total", ["algorithm", "w"]).pivot(index="w", columns="algorithm",
                                                               values="mean_total_mean")
         adv_bi[scen] = float((piv[BI] - piv.drop(columns=BI).max(axis=1)).mean())
     scen = sorted(aff_gain)
@@ -243,7 +218,7 @@ def check_long_term(res: Any) -> list[Finding]:
                        "it performs best and beats Baseline EE in Scenario 3.1; the advantage shrinks "
                        "in 3.2 and 3.3.",
                        "affinity - baseline mean total at 0.3 <= w < 0.7: "
-                       + ", ".join(f"{s} {aff_gain[s]:+.2f}" for s in scen) + _note(res) + ".",
+                       + ", ".join(f"{s} {aff_gain[s]:+.2f}" for s in scen) + quick_note(res) + ".",
                        aff_gain[scen[0]] > 0 and aff_gain[scen[0]] >= max(aff_gain[s] for s in scen), RECON))
     out.append(Finding(eid, "Bi-objective EE as the target split gets imbalanced (Fig. 12)",
                        "comparable or better than the others, its advantage diminishing from 3.1 to 3.3.",
@@ -277,10 +252,11 @@ def check_noise(res: Any, clean: Any) -> list[Finding]:
                            "individual random walk loses more than every EE variant; Bi-objective EE "
                            "slightly more than the two other EE variants.",
                            "drop of the mean total (over scenarios and w) with noise 0.1: "
-                           + ", ".join(f"{label(a)} {v:.1f}%" for a, v in drop.items()) + _note(res) + ".",
+                           + ", ".join(f"{label(a)} {v:.1f}%" for a, v in drop.items())
+                           + quick_note(res) + ".",
                            max(drop, key=drop.get) == IRW and drop[BI] > max(drop[BASE], drop[AFF]), RECON))
     band = (df["w"] >= 0.4 - 1e-9) & (df["w"] <= 0.8 + 1e-9)
-    s = _m(df[band], "mean_total", ["scenario", "w", "algorithm"])
+    s = means_by(df[band], "mean_total", ["scenario", "w", "algorithm"])
     ok_share = []
     for _, g in s.groupby(["scenario", "w"]):
         g = g.set_index("algorithm")

@@ -12,10 +12,18 @@ import numpy as np
 import pandas as pd
 from scipy import stats
 
-from benchmarks.experiments.claims import BASE, BI, IRW, WORDING, Finding, _fmt, _m, _note
+from benchmarks.experiments.findings import (
+    AFF,
+    BASE,
+    BI,
+    IRW,
+    WORDING,
+    Finding,
+    alg_text,
+    means_by,
+    quick_note,
+)
 from benchmarks.experiments.tables import TABLE1_METRICS, algorithm_order, label, table1
-
-AFF = "affinity_ee"
 
 
 def _mutation(res: Any) -> str:
@@ -55,7 +63,7 @@ def _at_table2(res: Any, t1: pd.DataFrame) -> list[Finding]:
         out.append(Finding(res.definition.id,
                            f"Table 1, {label(alg)} at sigma_exp {r['sigma_exp']:g} ({mm}, "
                            f"{_mutation(res)} mutation)",
-                           "peak G / peak L / mean total as in its Table 1.", ours + _note(res),
+                           "peak G / peak L / mean total as in its Table 1.", ours + quick_note(res),
                            not bad, reason + (f" (differs in {', '.join(bad)})" if bad else "")))
     return out
 
@@ -90,7 +98,7 @@ def _every_cell(res: Any, t1: pd.DataFrame, others: list[Any]) -> Finding:
             + "; by algorithm: " + ", ".join(f"{label(a)} {int(by_alg[a])}"
                                             for a in algorithm_order(list(by_alg.index)))
             + f"); the largest is {label(w['algorithm'])} sigma {w['sigma_exp']:g} ({w['message_model']}) "
-            f"{TABLE1_METRICS[k[1]]}: {diff[k]:+.2f}{_note(res)}.")
+            f"{TABLE1_METRICS[k[1]]}: {diff[k]:+.2f}{quick_note(res)}.")
     return Finding(res.definition.id, f"Table 1, every cell ({_mutation(res)} mutation)", "its 72 numbers.",
                    ours, not bad.any(), reason)
 
@@ -102,7 +110,7 @@ def _trends(res: Any) -> list[Finding]:
     rhos = []
     for alg in algorithm_order(list(inbox["algorithm"].unique())):
         d = inbox[inbox["algorithm"] == alg]
-        g, lo = _m(d, "peak_global", ["sigma_exp"]), _m(d, "peak_local", ["sigma_exp"])
+        g, lo = means_by(d, "peak_global", ["sigma_exp"]), means_by(d, "peak_local", ["sigma_exp"])
         rhos.append((alg, stats.spearmanr(g["sigma_exp"], g["peak_global_mean"])[0],
                      stats.spearmanr(lo["sigma_exp"], lo["peak_local_mean"])[0]))
     out = [Finding(res.definition.id, "sigma_exp trade-off",
@@ -112,7 +120,7 @@ def _trends(res: Any) -> list[Finding]:
                        f"{label(a)} {g:+.2f} / {lo:+.2f}" for a, g, lo in rhos)
                    + " (agreement: rho_G > 0.8 and rho_L < -0.5).",
                    all(g > 0.8 and lo < -0.5 for _, g, lo in rhos), WORDING)]
-    s = _m(inbox, "mean_total", ["algorithm", "sigma_exp"])
+    s = means_by(inbox, "mean_total", ["algorithm", "sigma_exp"])
     best = {a: float(s.loc[s[s["algorithm"] == a]["mean_total_mean"].idxmax(), "sigma_exp"])
             for a in algorithm_order(list(s["algorithm"].unique()))}
     lowest = min(best.values())
@@ -120,7 +128,7 @@ def _trends(res: Any) -> list[Finding]:
     out.append(Finding(res.definition.id, "best sigma_exp for the mean total",
                        "individual random walk peaks at sigma 0.05; the EE variants' mean total "
                        "decreases as sigma grows (best at 0.01).",
-                       "sigma of the highest mean total: " + _fmt(best, 3) + ".", ok, WORDING))
+                       "sigma of the highest mean total: " + alg_text(best, 3) + ".", ok, WORDING))
     return out
 
 
