@@ -133,9 +133,9 @@ def test_table_has_one_row_per_measurement_with_target_verdicts() -> None:
     machine = {"cores": 2, "processor": "cpu", "numba": "0", "numba_threads": 2,
                "numba_threading_layer": "omp", "numpy": "2", "pettingzoo": "1", "python": "3",
                "load_avg_1_5_15": [0.5, 0.5, 0.5], "load_avg_before": [0.4, 0.4, 0.4]}
-    ms = [T._result("a", "engine cell", path="engine", B=1024, N=20, rate=2.5e7, unit="robot-ticks/s",
+    ms = [T.result_row("a", "engine cell", path="engine", B=1024, N=20, rate=2.5e7, unit="robot-ticks/s",
                     wall_s=1.0, cpu_s=2.0, target=2e7),
-          T._result("b", "reproduction", path="auto", B=20, N=20, rate=400.0, unit="s", wall_s=400.0,
+          T.result_row("b", "reproduction", path="auto", B=20, N=20, rate=400.0, unit="s", wall_s=400.0,
                     cpu_s=float("nan"), target=300.0, target_max=True)]
     text = format_table({"machine": machine, "measurements": ms, "settings": {}})
     lines = text.splitlines()
