@@ -1,9 +1,12 @@
-"""``swarm-ta``: the command-line front end.
+"""``swarm-ta``: the command-line front end (the top layer: it may import every package below).
 
-Each subcommand lives beside the code it drives and is listed once in ``_COMMANDS``
-(name -> "module:register"); its ``register(subparsers)`` adds the parser and sets
-``func(args) -> int``. Bad input (a ``ValueError`` anywhere) becomes a one-line message and
-exit status 2, never a traceback.
+Each subcommand is listed once in :data:`COMMANDS`: its one-line summary and the
+``"module:register"`` that defines its options. Parsers are lazy: ``swarm-ta --help`` (and any
+unknown command) lists the summaries without importing a single subcommand module, and
+``swarm-ta NAME ...`` imports only NAME's module, whose ``register(subparsers)`` adds the parser
+and sets ``func(args) -> int``; each handler imports its heavy work (numba kernels, pandas,
+matplotlib, torch) when it runs. Bad input (a ``ValueError`` anywhere) becomes a one-line
+message and exit status 2, never a traceback.
 """
 
 from __future__ import annotations
@@ -11,39 +14,66 @@ from __future__ import annotations
 import argparse
 import importlib
 import sys
+from typing import NamedTuple
 
-_COMMANDS: dict[str, str] = {
-    "demo": "swarm_ta.demo:register",
-    "run": "agents.cli:register_run",
-    "animate": "agents.cli:register_animate",
-    "bench": "benchmarks.cli:register",
-    "pareto": "swarm_ta_env.pareto.cli:register",
-    "experiment": "benchmarks.experiments.cli:register_experiment",
-    "reproduce": "benchmarks.experiments.cli:register_reproduce",
-    "report": "benchmarks.experiments.cli:register_report",
-    "train": "agents.learned.cli:register_train",
-    "rl-vs-ee": "benchmarks.experiments.rl_vs_ee:register",
+
+class Command(NamedTuple):
+    """One subcommand: ``target`` is ``"module:register"``; ``summary`` its line in ``--help``
+    (the same text its ``register`` passes as ``help=``; tested)."""
+
+    target: str
+    summary: str
+
+
+COMMANDS: dict[str, Command] = {
+    "demo": Command("swarm_ta.demo:register",
+                    "run one episode of each paper algorithm and print its metrics"),
+    "run": Command("agents.cli:register_run",
+                   "run K seeded episodes of one algorithm and print mean and 95%% CI per metric"),
+    "animate": Command("agents.cli:register_animate", "write an animated GIF of one episode"),
+    "bench": Command("benchmarks.cli:register",
+                     "measure simulator throughput (robot-ticks/s) against the targets"),
+    "pareto": Command("swarm_ta_env.pareto.cli:register",
+                      "Pareto front of local vs global fitness (exact and/or NSGA-II)"),
+    "experiment": Command("benchmarks.experiments.cli:register_experiment",
+                          "run one experiment (resumable) and draw its figures"),
+    "reproduce": Command("benchmarks.experiments.cli:register_reproduce",
+                         "run all seven experiments of the paper and write the report"),
+    "report": Command("benchmarks.experiments.cli:register_report",
+                      "write report.md and report.html of a results folder"),
+    "train": Command("agents.learned.cli:register_train", "train a learned (SB3) swarm policy"),
+    "rl-vs-ee": Command("benchmarks.experiments.rl_vs_ee:register",
+                        "benchmark PPO against the four EE algorithms (two regimes); "
+                        "write into DIR/rl_vs_ee so that `swarm-ta report DIR` includes it"),
 }
 
 
 def build_parser(only: str | None = None) -> argparse.ArgumentParser:
-    """The full parser (``only`` registers just one subcommand, for speed)."""
+    """The parser; ``only`` names the one subcommand whose module is imported and whose options
+    are defined (the others are listed by summary only). ``None``: summaries only."""
     parser = argparse.ArgumentParser(
         prog="swarm-ta",
         description="Task allocation in robot swarms by embodied evolution (swarm-ta-env).")
     sub = parser.add_subparsers(dest="command", metavar="COMMAND")
-    for name, target in _COMMANDS.items():
-        if only is not None and name != only:
-            continue
-        module_name, func_name = target.split(":")
-        try:
-            module = importlib.import_module(module_name)
-        except ModuleNotFoundError as exc:  # an optional part (e.g. the RL extra) is missing
-            p = sub.add_parser(name, help=f"(unavailable: {exc.name} is not installed)")
-            p.set_defaults(func=lambda _a, e=exc: _unavailable(e))
-            continue
-        getattr(module, func_name)(sub)
+    for name, command in COMMANDS.items():
+        if name == only:
+            register(sub, name)
+        else:
+            sub.add_parser(name, help=command.summary, add_help=False)
     return parser
+
+
+def register(sub: argparse._SubParsersAction, name: str) -> None:
+    """Import subcommand ``name``'s module and let it add its parser (a stand-in that explains
+    the missing package when an optional extra is not installed)."""
+    module_name, func_name = COMMANDS[name].target.split(":")
+    try:
+        module = importlib.import_module(module_name)
+    except ModuleNotFoundError as exc:  # an optional part (e.g. the RL extra) is missing
+        p = sub.add_parser(name, help=f"(unavailable: {exc.name} is not installed)")
+        p.set_defaults(func=lambda _a, e=exc: _unavailable(e))
+        return
+    getattr(module, func_name)(sub)
 
 
 def _unavailable(exc: ModuleNotFoundError) -> int:
@@ -56,7 +86,7 @@ def main(argv: list[str] | None = None) -> int:
     """Entry point of the ``swarm-ta`` console script."""
     argv = sys.argv[1:] if argv is None else list(argv)
     first = next((a for a in argv if not a.startswith("-")), None)
-    parser = build_parser(first if first in _COMMANDS else None)
+    parser = build_parser(first if first in COMMANDS else None)
     args = parser.parse_args(argv)
     if not getattr(args, "func", None):
         parser.print_help()
