@@ -29,7 +29,6 @@ from typing import Any
 
 from agents.base import LoopView, Policy
 from agents.loop import EpisodeResults, run_episodes
-from agents.plots import plot_genome_trajectories
 from agents.registry import SB3_PREFIX, make_policy, policy_names
 from swarm_ta_env import layout as L
 from swarm_ta_env.config import CONTROL_MODES, MESSAGE_MODELS, WorldConfig, check_range
@@ -177,6 +176,8 @@ def run_command(args: argparse.Namespace) -> int:
         title = (f"{results.config['algorithm']} on {scen.name}, w = {args.w:g}, "
                  f"seed {first.seeds[0]}")
         with atomic_path(traj) as tmp:
+            from agents.plots import plot_genome_trajectories  # matplotlib: only here
+
             plot_genome_trajectories(first.times_s, first.genomes[0], first.series[0, L.S_XBAR],
                                      scen.g_optimum, title, path=tmp)
         note(f"wrote genome trajectories of seed {first.seeds[0]} to {traj}")

@@ -104,13 +104,13 @@ class EpisodeResults:
 
 def mean_ci(values: np.ndarray, level: float = 0.95) -> dict[str, float]:
     """Mean with a two-sided Student-t confidence interval (NaN width for a single run)."""
-    from scipy import stats
-
     v = np.asarray(values, dtype=np.float64)
     mean = float(v.mean())
     if v.size < 2:
         return {"mean": mean, "ci_low": math.nan, "ci_high": math.nan}
-    half = float(stats.t.ppf(0.5 + level / 2, v.size - 1) * v.std(ddof=1) / math.sqrt(v.size))
+    from scipy.special import stdtrit  # the t quantile (what stats.t.ppf calls) without scipy.stats
+
+    half = float(stdtrit(v.size - 1, 0.5 + level / 2) * v.std(ddof=1) / math.sqrt(v.size))
     return {"mean": mean, "ci_low": mean - half, "ci_high": mean + half}
 
 

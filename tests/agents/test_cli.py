@@ -15,6 +15,7 @@ import pytest
 from PIL import Image
 
 import agents.cli as cli
+import agents.plots as plots
 from agents.loop import run_episodes
 from agents.plots import plot_genome_trajectories
 from agents.registry import make_policy
@@ -240,13 +241,13 @@ def test_trajectory_figure_without_optimum_and_bad_shapes(recorded):
 
 def test_run_trajectory_draws_the_first_seed(capsys, tmp_path, monkeypatch, recorded):
     drawn = {}
-    real = cli.plot_genome_trajectories
+    real = plots.plot_genome_trajectories  # agents.cli imports it when --trajectory asks
 
     def spy(times_s, genomes, xbar, g_optimum, title, path=None):
         drawn.update(genomes=np.array(genomes), xbar=np.array(xbar), g_optimum=g_optimum, title=title)
         return real(times_s, genomes, xbar, g_optimum, title, path=path)
 
-    monkeypatch.setattr(cli, "plot_genome_trajectories", spy)
+    monkeypatch.setattr(plots, "plot_genome_trajectories", spy)
     path = tmp_path / "traj.png"
     rc, _, _ = invoke(capsys, "run", *CELL, "--seeds", "2", "--seed-offset", "3", "--trajectory",
                       str(path))
