@@ -1,13 +1,16 @@
 """``swarm-ta experiment``, ``swarm-ta reproduce`` and ``swarm-ta report``.
 
     swarm-ta experiment ID|FILE --out DIR [--seeds K] [--workers J] [--scheduler ADDRESS] [--quick]
+    swarm-ta experiment --verify DIR
     swarm-ta reproduce --out DIR [--quick] [--workers J] [--scheduler ADDRESS]
     swarm-ta report DIR
 
 ``experiment`` runs (or resumes) one definition into DIR and draws its figures there;
 ``reproduce`` runs all seven experiments of SPEC section 7 into DIR/<id>/ as one sweep, then
 writes DIR/report.md and DIR/report.html. A results folder made with another definition is
-refused (exit status 2).
+refused (exit status 2). A damaged part found on resuming is named, moved to DIR/damaged/ and
+its cells recomputed; ``experiment --verify DIR`` only checks (DIR or every DIR/<id>/) and
+exits with status 1 if anything is damaged.
 """
 
 from __future__ import annotations
@@ -26,8 +29,9 @@ from benchmarks.experiments.definitions import (
 )
 
 
-def _add_run_options(p: argparse.ArgumentParser) -> None:
-    p.add_argument("--out", required=True, metavar="DIR", help="results folder (created; resumed if present)")
+def _add_run_options(p: argparse.ArgumentParser, out_required: bool = True) -> None:
+    p.add_argument("--out", required=out_required, metavar="DIR",
+                   help="results folder (created; resumed if present)")
     p.add_argument("--quick", action="store_true",
                    help="the definition's smoke variant: fewer seeds, coarser w step, shorter runs")
     p.add_argument("--seeds", type=int, metavar="K", help="seeds per cell (default: the definition's)")
@@ -45,8 +49,11 @@ def register_experiment(sub: argparse._SubParsersAction) -> None:
     p = sub.add_parser("experiment", help="run one experiment (resumable) and draw its figures",
                        description=f"Run one experiment: an id ({', '.join(shipped_ids())}) or a TOML "
                                    "definition file (see benchmarks/experiments/definitions.py).")
-    p.add_argument("definition", metavar="ID|FILE")
-    _add_run_options(p)
+    p.add_argument("definition", metavar="ID|FILE", nargs="?")
+    _add_run_options(p, out_required=False)
+    p.add_argument("--verify", metavar="DIR",
+                   help="only check the results folder DIR (or each DIR/<id>/): checksums and "
+                        "readability of every part; exit status 1 if one is damaged")
     p.set_defaults(func=_experiment)
 
 
@@ -105,12 +112,38 @@ def _draw(out: Path, quiet: bool = False) -> list[Path]:
 def _experiment(args: argparse.Namespace) -> int:
     from benchmarks.experiments.runner import Job
 
+    if args.verify is not None:
+        if args.definition is not None or args.out is not None:
+            raise ValueError("--verify DIR takes no ID|FILE and no --out: it runs nothing")
+        return _verify(Path(args.verify))
+    if args.definition is None or args.out is None:
+        raise ValueError("experiment needs ID|FILE and --out DIR (or --verify DIR)")
     definition = _variant(load_definition(args.definition), args)
     out = Path(args.out)
     _run([Job(definition, str(out))], args)
     paths = _draw(out)
     print(f"results: {out / 'results.parquet'}; figures: {', '.join(p.name for p in paths) or 'none'}")
     return 0
+
+
+def _verify(root: Path) -> int:
+    """Print the verdict on every results folder at or under ``root``; 1 if one is damaged."""
+    from benchmarks.experiments.store import DEFINITION_FILE, verify_folder
+
+    folders = [root] if (root / DEFINITION_FILE).exists() else sorted(
+        d for d in root.glob("*") if (d / DEFINITION_FILE).exists())
+    if not folders:
+        raise ValueError(f"--verify: {str(root)!r} holds no results folder (no {DEFINITION_FILE} "
+                         "in it or in its subfolders)")
+    bad = 0
+    for folder in folders:
+        damaged = verify_folder(folder)
+        n_parts = len(list((folder / "parts").glob("part-*.parquet")))
+        print(f"{folder}: {n_parts} parts, " + (f"{len(damaged)} damaged" if damaged else "ok"))
+        for damage in damaged:
+            print(f"  {damage.describe()}")
+        bad += bool(damaged)
+    return 1 if bad else 0
 
 
 def _reproduce(args: argparse.Namespace) -> int:

@@ -19,6 +19,7 @@ from __future__ import annotations
 
 import math
 import os
+import sys
 import threading
 import time
 from collections.abc import Callable, Iterator, Sequence
@@ -189,6 +190,8 @@ def run_jobs(jobs: Sequence[Job], *, workers: int | None = None, scheduler: str 
         for s in stores:
             s.open()
             opened.append(s)
+            for damage in s.damaged:  # moved aside by open(); their cells count as missing
+                print(f"{s.path}: {damage.describe()}", file=sys.stderr)
         payloads, skipped, total_cells = [], 0, 0
         done_counts = []
         for k, (job, store) in enumerate(zip(jobs, stores, strict=True)):

@@ -6,22 +6,33 @@ Layout of ``DIR``::
                            definition is refused (ValueError naming both hashes)
     parts/part-AAAAA-BBBBB.parquet   rows of the cells of one finished task (cells AAAAA..BBBBB)
     genomes/cell-AAAAA.npz genome trajectories of a cell (definitions with record.genome_runs)
-    manifest.json          progress (cells done, part files); informational, rebuilt on start
+    manifest.json          progress (cells done) and the SHA-256 of every part and of results.parquet
     results.parquet        every row, sorted by (cell_index, seed), written when the grid is done
+    damaged/               parts (and a results.parquet) found damaged, moved aside, never read
     .lock                  held (flock) by the one process writing the folder
 
 Every file is written under a temporary name and moved into place with ``os.replace``; a
 cell's genome file is written before its part, and the parts are the record of what is done.
 So killing the run at any moment loses at most the tasks in flight, and a restart runs exactly
 the cells that have no part (no row is repeated or lost).
+
+The store heals: on opening, every part is verified (:func:`check_part`) against the checksum
+the manifest recorded for it; a part the manifest does not know yet (the run was killed between
+writing the part and the manifest) is read in full and its cell indices checked instead, and
+then adopted. A damaged part (truncated, flipped bytes, unreadable) is moved to ``damaged/`` and
+named in :attr:`ResultsStore.damaged`; its cells then count as missing and are recomputed.
+:func:`verify_folder` runs the same checks without changing anything (``swarm-ta experiment
+--verify DIR``).
 """
 
 from __future__ import annotations
 
 import fcntl
+import hashlib
 import json
 import os
 import time
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
@@ -35,6 +46,84 @@ from benchmarks.experiments.definitions import ExperimentDefinition, from_dict
 SORT_KEYS = ["cell_index", "seed"]
 DEFINITION_FILE = "definition.json"
 RESULTS_FILE = "results.parquet"
+MANIFEST_FILE = "manifest.json"
+DAMAGED_DIR = "damaged"
+_HASH_CHUNK = 1 << 20  # bytes read at a time when hashing a file
+
+
+@dataclass(frozen=True)
+class Damage:
+    """One damaged file of a results folder: ``file`` relative to the folder, why, and where
+    it was moved (None when only verified)."""
+
+    file: str
+    reason: str
+    moved_to: str | None = None
+
+    def describe(self) -> str:
+        """One line for the user."""
+        text = f"damaged {self.file}: {self.reason}"
+        if self.moved_to is not None:
+            text += f"; moved to {self.moved_to}, its cells will be recomputed"
+        return text
+
+
+def sha256_of(path: Path) -> str:
+    """Hex SHA-256 of a file's bytes."""
+    h = hashlib.sha256()
+    with open(path, "rb") as fh:
+        while chunk := fh.read(_HASH_CHUNK):
+            h.update(chunk)
+    return h.hexdigest()
+
+
+def read_manifest(path: str | Path) -> tuple[dict[str, Any], str | None]:
+    """(manifest, problem) of a results folder: ``({}, None)`` if there is none yet,
+    ``({}, reason)`` if it cannot be read (then no part has a recorded checksum)."""
+    f = Path(path) / MANIFEST_FILE
+    if not f.exists():
+        return {}, None
+    try:
+        manifest = json.loads(f.read_text())
+    except (OSError, UnicodeDecodeError, json.JSONDecodeError) as exc:
+        return {}, f"{MANIFEST_FILE} is unreadable ({exc}); every part is checked by reading it"
+    if not isinstance(manifest, dict):
+        return {}, f"{MANIFEST_FILE} is not a JSON object; every part is checked by reading it"
+    return manifest, None
+
+
+def _part_range(part: Path) -> tuple[int, int] | None:
+    try:
+        _, lo, hi = part.stem.split("-")
+        return int(lo), int(hi)
+    except ValueError:
+        return None
+
+
+def check_part(part: Path, recorded: str | None, seeds: int) -> str | None:
+    """None if the part file is healthy, else why not. With a ``recorded`` SHA-256 the bytes
+    must match it; without one the file must read in full as Parquet, hold ``cell_index`` and
+    ``seed``, span exactly the cells its name says and hold ``seeds`` rows per cell."""
+    if recorded is not None:
+        digest = sha256_of(part)
+        if digest != recorded:
+            return f"checksum {digest[:12]}... differs from the recorded {recorded[:12]}..."
+        return None
+    span = _part_range(part)
+    if span is None:
+        return "its name is not part-FIRST-LAST.parquet"
+    try:
+        table = pq.read_table(part)
+    except (pa.ArrowException, OSError) as exc:
+        return f"unreadable ({str(exc).splitlines()[0]})"
+    if not {"cell_index", "seed"} <= set(table.column_names):
+        return "no cell_index / seed columns"
+    counts = pd.Series(table.column("cell_index").to_numpy()).value_counts()
+    if counts.empty or (int(counts.index.min()), int(counts.index.max())) != span:
+        return f"its cells do not span {span[0]}..{span[1]} as its name says"
+    if (counts != seeds).any():
+        return f"a cell has other than {seeds} rows"
+    return None
 
 
 def _atomic_write_bytes(path: Path, data: bytes) -> None:
@@ -46,10 +135,13 @@ def _atomic_write_bytes(path: Path, data: bytes) -> None:
     os.replace(tmp, path)
 
 
-def _atomic_write_parquet(path: Path, df: pd.DataFrame) -> None:
+def _atomic_write_parquet(path: Path, df: pd.DataFrame) -> str:
+    """Write ``df`` to ``path`` atomically; returns the file's SHA-256."""
     tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
     pq.write_table(pa.Table.from_pandas(df, preserve_index=False), tmp)
+    digest = sha256_of(tmp)
     os.replace(tmp, path)
+    return digest
 
 
 def canonical(df: pd.DataFrame) -> pd.DataFrame:
@@ -69,6 +161,9 @@ class ResultsStore:
         self.definition = definition
         self.hash = definition.hash()
         self._lock_fh: Any = None
+        self.checksums: dict[str, str] = {}  # part file name -> SHA-256, as in the manifest
+        self.results_checksum: str | None = None
+        self.damaged: list[Damage] = []  # what opening found damaged and moved aside
 
     # ----- opening
     def __enter__(self) -> ResultsStore:
@@ -101,6 +196,36 @@ class ResultsStore:
         for stale in [*self.path.glob("parts/.*.tmp"), *self.path.glob("genomes/.*.tmp"),
                       *self.path.glob(".*.tmp")]:
             stale.unlink(missing_ok=True)
+        self.damaged = self._heal()
+
+    def _heal(self) -> list[Damage]:
+        """Verify every part (and results.parquet); move the damaged ones aside."""
+        manifest, problem = read_manifest(self.path)
+        recorded = _recorded(manifest)
+        damaged = [] if problem is None else [Damage(MANIFEST_FILE, problem)]
+        for part in self.part_files():
+            reason = check_part(part, recorded.get(part.name), self.definition.seeds)
+            if reason is None:
+                self.checksums[part.name] = recorded.get(part.name) or sha256_of(part)
+            else:
+                damaged.append(self._move_aside(part, reason))
+        final = self.path / RESULTS_FILE
+        if final.exists():  # rewritten by finalize; a damaged one must not be read meanwhile
+            reason = check_results(final, manifest.get("results_checksum"))
+            if reason is None:
+                self.results_checksum = sha256_of(final)
+            else:
+                damaged.append(self._move_aside(final, reason))
+        return damaged
+
+    def _move_aside(self, f: Path, reason: str) -> Damage:
+        aside = self.path / DAMAGED_DIR
+        aside.mkdir(exist_ok=True)
+        target, k = aside / f.name, 1
+        while target.exists():
+            target, k = aside / f"{f.name}.{k}", k + 1
+        os.replace(f, target)
+        return Damage(str(f.relative_to(self.path)), reason, str(target.relative_to(self.path)))
 
     def close(self) -> None:
         """Release the lock."""
@@ -137,20 +262,23 @@ class ResultsStore:
         part = self.path / "parts" / f"part-{int(cells.min()):05d}-{int(cells.max()):05d}.parquet"
         if part.exists():
             raise RuntimeError(f"{part} exists already: a cell would be stored twice")
-        _atomic_write_parquet(part, canonical(rows))
+        self.checksums[part.name] = _atomic_write_parquet(part, canonical(rows))
         return part
 
     def write_manifest(self, n_done: int, elapsed_s: float, complete: bool,
                        compute_s: float = 0.0) -> None:
-        """Record progress for humans (the parts remain the record of what is done);
-        ``compute_s`` is the time the tasks of this session took where they ran (s)."""
+        """Record progress and the checksum of every part (the parts remain the record of what
+        is done); ``compute_s`` is the time the tasks of this session took where they ran (s)."""
+        names = [p.name for p in self.part_files()]
         manifest = {"experiment": self.definition.id, "variant": self.definition.variant,
                     "definition_hash": self.hash, "n_cells": len(self.definition.cells()),
                     "cells_done": n_done, "seeds_per_cell": self.definition.seeds,
-                    "parts": [p.name for p in self.part_files()], "complete": complete,
+                    "parts": names, "complete": complete,
+                    "checksums": {n: self.checksums[n] for n in names if n in self.checksums},
+                    "results_checksum": self.results_checksum if complete else None,
                     "last_session_s": round(elapsed_s, 3), "last_session_task_s": round(compute_s, 3),
                     "updated": time.strftime("%Y-%m-%dT%H:%M:%S")}
-        _atomic_write_bytes(self.path / "manifest.json", json.dumps(manifest, indent=1).encode())
+        _atomic_write_bytes(self.path / MANIFEST_FILE, json.dumps(manifest, indent=1).encode())
 
     def finalize(self) -> pd.DataFrame:
         """Write results.parquet (all rows, canonical order) and return the table."""
@@ -158,7 +286,7 @@ class ResultsStore:
         n_cells = len(self.definition.cells())
         if table["cell_index"].nunique() != n_cells or len(table) != n_cells * self.definition.seeds:
             raise RuntimeError(f"{self.path}: {table['cell_index'].nunique()} of {n_cells} cells stored")
-        _atomic_write_parquet(self.path / RESULTS_FILE, table)
+        self.results_checksum = _atomic_write_parquet(self.path / RESULTS_FILE, table)
         return table
 
 
@@ -213,3 +341,39 @@ def read_genomes(path: str | Path) -> dict[int, dict[str, np.ndarray]]:
         with np.load(f) as z:
             out[int(f.stem.split("-")[1])] = {k: z[k] for k in z.files}
     return out
+
+
+def _recorded(manifest: dict[str, Any]) -> dict[str, str]:
+    checksums = manifest.get("checksums")
+    return checksums if isinstance(checksums, dict) else {}
+
+
+def check_results(final: Path, recorded: Any) -> str | None:
+    """None if results.parquet is healthy: its SHA-256 equals the recorded one or, with none
+    recorded (a folder from before checksums), it reads in full."""
+    if isinstance(recorded, str):
+        return None if sha256_of(final) == recorded else "its checksum differs from the recorded one"
+    try:
+        pq.read_table(final)
+    except (pa.ArrowException, OSError) as exc:
+        return f"unreadable ({str(exc).splitlines()[0]})"
+    return None
+
+
+def verify_folder(path: str | Path) -> list[Damage]:
+    """The damaged files of one results folder, found by the checks of opening a
+    :class:`ResultsStore` but changing nothing (no lock, nothing moved, nothing written).
+    Raises ValueError if ``path`` is not a results folder."""
+    path = Path(path)
+    definition = read_definition(path)
+    manifest, problem = read_manifest(path)
+    recorded = _recorded(manifest)
+    damaged = [] if problem is None else [Damage(MANIFEST_FILE, problem)]
+    for part in sorted((path / "parts").glob("part-*.parquet")):
+        reason = check_part(part, recorded.get(part.name), definition.seeds)
+        if reason is not None:
+            damaged.append(Damage(str(part.relative_to(path)), reason))
+    final = path / RESULTS_FILE
+    if final.exists() and (reason := check_results(final, manifest.get("results_checksum"))):
+        damaged.append(Damage(RESULTS_FILE, reason))
+    return damaged
