@@ -1,7 +1,8 @@
-"""Policies by name: the one explicit table of every controller.
+"""Policies by name: every controller, made by :func:`make_policy`.
 
 ``make_policy("biobjective_ee", sigma_exp=0.05)``; ``make_policy("sb3:model.zip")`` loads a
-trained stable-baselines3 model (needs the ``rl`` extra).
+trained stable-baselines3 model (needs the ``rl`` extra). The rule-based algorithms are listed
+once, in :data:`agents.rule_based.RULES`; ``POLICIES`` and ``PAPER_ALGORITHMS`` derive from it.
 """
 
 from __future__ import annotations
@@ -11,18 +12,12 @@ from functools import partial
 from typing import Any
 
 from agents.base import Policy
-from agents.rule_based import RuleBasedPolicy
+from agents.rule_based import PAPER_ALGORITHMS, RULES, RuleBasedPolicy
 
-POLICIES: dict[str, Callable[..., Policy]] = {
-    "individual_random_walk": partial(RuleBasedPolicy, "individual_random_walk"),
-    "baseline_ee": partial(RuleBasedPolicy, "baseline_ee"),
-    "affinity_ee": partial(RuleBasedPolicy, "affinity_ee"),
-    "biobjective_ee": partial(RuleBasedPolicy, "biobjective_ee"),
-    "random": partial(RuleBasedPolicy, "random"),
-    "static": partial(RuleBasedPolicy, "static"),
-}
-PAPER_ALGORITHMS = ("individual_random_walk", "baseline_ee", "affinity_ee", "biobjective_ee")
+# every rule-based algorithm of agents.rule_based.RULES, by name
+POLICIES: dict[str, Callable[..., Policy]] = {name: partial(RuleBasedPolicy, name) for name in RULES}
 SB3_PREFIX = "sb3:"
+__all__ = ["PAPER_ALGORITHMS", "POLICIES", "SB3_PREFIX", "make_policy", "policy_names"]
 
 
 def policy_names() -> list[str]:

@@ -24,6 +24,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Sequence
+from dataclasses import dataclass
 
 import numpy as np
 from numba import njit, prange
@@ -33,21 +34,33 @@ from swarm_ta_env import layout as L
 from swarm_ta_env.config import check_choice, check_range
 from swarm_ta_env.rng import randint, seed_states, truncated_normal, uniform_open
 
-# policy codes (one explicit table, see CODES)
+# codes of the decision rules in act_env
 STATIC, RANDOM, IRW, BASELINE_EE, AFFINITY_EE, BIOBJECTIVE_EE = 0, 1, 2, 3, 4, 5
-CODES: dict[str, int] = {
-    "static": STATIC,
-    "random": RANDOM,
-    "individual_random_walk": IRW,
-    "baseline_ee": BASELINE_EE,
-    "affinity_ee": AFFINITY_EE,
-    "biobjective_ee": BIOBJECTIVE_EE,
+
+
+@dataclass(frozen=True)
+class RuleSpec:
+    """One rule-based algorithm: its ``code`` in :func:`act_env`, its default mutation std
+    ``sigma_exp`` (the paper's Table 2), and whether it is one of the paper's Algorithms 1-4."""
+
+    code: int
+    sigma_exp: float
+    paper: bool
+
+
+# THE table of the rule-based algorithms (the registry makes a RuleBasedPolicy of each); the
+# paper's four come first, in the paper's order.
+RULES: dict[str, RuleSpec] = {
+    "individual_random_walk": RuleSpec(IRW, 0.05, paper=True),  # Algorithm 1
+    "baseline_ee": RuleSpec(BASELINE_EE, 0.02, paper=True),  # Algorithm 2
+    "affinity_ee": RuleSpec(AFFINITY_EE, 0.02, paper=True),  # Algorithm 3
+    "biobjective_ee": RuleSpec(BIOBJECTIVE_EE, 0.02, paper=True),  # Algorithm 4
+    "random": RuleSpec(RANDOM, 0.0, paper=False),  # a fresh uniform genome every loop
+    "static": RuleSpec(STATIC, 0.0, paper=False),  # genomes never change
 }
-# paper Table 2
-DEFAULT_SIGMA_EXP: dict[str, float] = {
-    "static": 0.0, "random": 0.0, "individual_random_walk": 0.05, "baseline_ee": 0.02,
-    "affinity_ee": 0.02, "biobjective_ee": 0.02,
-}
+CODES: dict[str, int] = {name: r.code for name, r in RULES.items()}
+DEFAULT_SIGMA_EXP: dict[str, float] = {name: r.sigma_exp for name, r in RULES.items()}
+PAPER_ALGORITHMS: tuple[str, ...] = tuple(name for name, r in RULES.items() if r.paper)
 MUTATIONS = ("truncated", "clip")
 
 # per-robot policy state ps[b, FIELD, n]
@@ -207,7 +220,7 @@ class RuleBasedPolicy(Policy):
     """One of the paper's algorithms (or a sanity baseline), batched and compiled.
 
     Args:
-        name: a key of :data:`CODES`.
+        name: a key of :data:`RULES`.
         sigma_exp: mutation std (genome units); default from the paper's Table 2.
         mutation: ``"truncated"`` (default) or ``"clip"``.
         affinity_scale: the genome distance scale of the affinity factor (affinity EE only);
@@ -216,7 +229,7 @@ class RuleBasedPolicy(Policy):
 
     def __init__(self, name: str, sigma_exp: float | None = None, mutation: str = "truncated",
                  affinity_scale: float = 1.0) -> None:
-        check_choice("algorithm", name, tuple(CODES))
+        check_choice("algorithm", name, tuple(RULES))
         check_choice("mutation", mutation, MUTATIONS)
         sigma = DEFAULT_SIGMA_EXP[name] if sigma_exp is None else sigma_exp
         if name in ("static", "random"):

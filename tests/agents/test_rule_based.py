@@ -447,3 +447,18 @@ def test_bad_parameters_raise_naming_the_value(kwargs, word):
 def test_policy_reset_needs_one_seed_per_env():
     with pytest.raises(ValueError, match="2 seeds"):
         RuleBasedPolicy("baseline_ee").reset(2, 5, [0])
+
+
+def test_one_table_of_rule_based_algorithms():
+    """RULES is the one table: codes are distinct, the paper's four (SPEC section 4, in the
+    paper's order) carry Table 2's sigma_exp, and the registry offers exactly these names."""
+    from agents.registry import PAPER_ALGORITHMS, POLICIES
+    from agents.rule_based import CODES, DEFAULT_SIGMA_EXP, RULES
+
+    assert len({r.code for r in RULES.values()}) == len(RULES)
+    assert PAPER_ALGORITHMS == ("individual_random_walk", "baseline_ee", "affinity_ee", "biobjective_ee")
+    assert {a: DEFAULT_SIGMA_EXP[a] for a in PAPER_ALGORITHMS} == {
+        "individual_random_walk": 0.05, "baseline_ee": 0.02, "affinity_ee": 0.02, "biobjective_ee": 0.02}
+    assert set(POLICIES) == set(RULES) == set(CODES)
+    for name in RULES:
+        assert POLICIES[name]().params[0] == CODES[name]  # the factory runs that rule
