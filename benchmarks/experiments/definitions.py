@@ -32,7 +32,7 @@ grid's ``scenario`` / ``algorithm`` is optional; defaults shown)::
     [record]
     genome_runs = 0                     # runs per cell whose x_n(t) are kept (Fig. 8/9)
 
-    [figures]                           # output file stem = figure kind (figures.FIGURE_KINDS)
+    [figures]                           # output file stem = figure kind (figure_kinds.FIGURE_KINDS)
     fig2_peak_scatter = "peak_scatter"
 
     [quick]                             # the --quick smoke variant
@@ -60,6 +60,7 @@ from typing import Any
 
 from agents.registry import POLICIES, SB3_PREFIX
 from agents.rule_based import DEFAULT_SIGMA_EXP
+from benchmarks.experiments.figure_kinds import FIGURE_KINDS
 from swarm_ta_env.config import MESSAGE_MODELS, WorldConfig, check_range
 from swarm_ta_env.scenarios import scenario_names
 
@@ -74,9 +75,6 @@ _TOP_KEYS = {"id", "title", "paper", "seeds", "seed_offset", "duration_s", "grid
 _GRID_KEYS = ("scenario", "algorithm", "w", "sigma_exp", "comm_range_m", "noise_std",
               "message_model")
 _WORLD_RESERVED = {"duration_s", "comm_range_m", "message_model"}
-# figure kinds a definition may ask for (drawn by benchmarks.experiments.figures)
-FIGURE_KINDS = ("table1", "peak_scatter", "peak_means", "convergence_time", "mean_total",
-                "genomes", "xbar")
 
 
 @dataclass(frozen=True)

@@ -1,20 +1,11 @@
 """The paper's figures from a results table, with matplotlib (Agg).
 
-One function per figure kind; each takes the rows (a DataFrame of one experiment, already
-restricted to one scenario where the figure shows one), optionally a Pareto front, and an
-optional ``path`` to save a PNG; it returns the Figure. Means are drawn with 95% Student-t
-confidence intervals (error bars or bands). :func:`draw_figures` draws the figures a
-definition lists.
-
-| kind | paper | what |
-|---|---|---|
-| table1 | Table 1 | peak G, peak L, mean total vs sigma_exp: ours (CI) and the paper's |
-| peak_scatter | Fig. 2, 6 | peak L vs peak G of every run, a panel per algorithm, colour = w |
-| peak_means | Fig. 3, 7, 10 | mean peak L vs mean peak G per w, CI bars both ways |
-| convergence_time | Fig. 4a | convergence time (s) vs w, a panel per scenario |
-| mean_total | Fig. 4b, 12, 13 | mean total fitness per second vs w, a panel per scenario |
-| genomes | Fig. 8 | x_n(t) of every robot in one run, a panel per algorithm |
-| xbar | Fig. 9 | xbar(t) of that run, and the mean over seeds with a 95% band |
+One function per figure kind (the kinds, what each shows and which paper figure it redraws
+are listed once, in :data:`benchmarks.experiments.figure_kinds.FIGURE_KINDS`); each takes the
+rows (a DataFrame of one experiment, already restricted to one scenario where the figure shows
+one), optionally a Pareto front or genome trajectories, and an optional ``path`` to save a
+PNG; it returns the Figure. Means are drawn with 95% Student-t confidence intervals (error bars
+or bands). :func:`draw_figures` draws the figures a definition lists.
 """
 
 from __future__ import annotations
@@ -33,6 +24,7 @@ import numpy as np
 import pandas as pd
 from matplotlib.figure import Figure
 
+from benchmarks.experiments.figure_kinds import FIGURE_KINDS, GROUP_AXES
 from benchmarks.experiments.tables import (
     TABLE1_METRICS,
     algorithm_order,
@@ -45,10 +37,6 @@ from benchmarks.experiments.tables import (
 STYLE = {"individual_random_walk": ("tab:red", "+"), "baseline_ee": ("tab:blue", "*"),
          "affinity_ee": ("tab:green", "D"), "biobjective_ee": ("black", "o")}
 _EXTRA_COLOURS = itertools.cycle(["tab:purple", "tab:orange", "tab:brown", "tab:pink", "tab:olive"])
-GROUP_AXES = ("scenario", "w", "sigma_exp_setting", "comm_range_m", "noise_std_setting", "message_model")
-_INSIDE = {"table1": set(GROUP_AXES), "peak_scatter": {"w"}, "peak_means": {"w"},
-           "convergence_time": {"w", "scenario"}, "mean_total": {"w", "scenario"},
-           "genomes": set(), "xbar": set()}
 DPI = 110
 
 
@@ -266,7 +254,8 @@ def fig_xbar(df: pd.DataFrame, genomes: dict[int, dict[str, np.ndarray]],
 
 
 def _groups(df: pd.DataFrame, kind: str) -> list[tuple[str, pd.DataFrame]]:
-    axes = [a for a in GROUP_AXES if a not in _INSIDE[kind] and a in df.columns and df[a].nunique() > 1]
+    inside = FIGURE_KINDS[kind].inside
+    axes = [a for a in GROUP_AXES if a not in inside and a in df.columns and df[a].nunique() > 1]
     if not axes:
         return [("", df)]
     out = []
@@ -285,27 +274,32 @@ def draw_figures(definition: Any, df: pd.DataFrame, out_dir: str | Path,
     paths: list[Path] = []
     fronts: dict[tuple[str, int], Any] = {}
     for stem, kind in (figures if figures is not None else definition.figures):
+        spec = FIGURE_KINDS[kind]
+        drawer = globals()[spec.drawer]
         for suffix, sub in _groups(df, kind):
             path = out_dir / f"{stem}{suffix}.png"
-            if kind in ("peak_scatter", "peak_means"):
+            if spec.data == "front":
                 key = (str(sub["scenario"].iloc[0]), int(sub["n_robots"].iloc[0]))
                 if key not in fronts:
                     fronts[key] = load_front(*key)
-                fig = (fig_peak_scatter if kind == "peak_scatter" else fig_peak_means)(sub, fronts[key], path)
-            elif kind in ("genomes", "xbar"):
+                fig = drawer(sub, fronts[key], path)
+            elif spec.data == "genomes":
                 sel = {i: genomes[i] for i in sub["cell_index"].unique() if genomes and i in genomes}
                 if not sel:
                     continue
-                fig = (fig_genomes if kind == "genomes" else fig_xbar)(sub, sel, path)
-            elif kind == "table1":
-                fig = fig_table1(sub, path)
-                write_table1(sub, out_dir)
+                fig = drawer(sub, sel, path)
             else:
-                fig = { "convergence_time": fig_convergence_time,
-                       "mean_total": fig_mean_total}[kind](sub, path)
+                fig = drawer(sub, path)
             plt.close(fig)
             paths.append(path)
     return paths
+
+
+def table1_figure_and_files(df: pd.DataFrame, path: str | Path) -> Figure:
+    """The ``table1`` kind: :func:`fig_table1` at ``path``, and :func:`write_table1` beside it."""
+    fig = fig_table1(df, path)
+    write_table1(df, Path(path).parent)
+    return fig
 
 
 def write_table1(df: pd.DataFrame, out_dir: str | Path) -> pd.DataFrame:

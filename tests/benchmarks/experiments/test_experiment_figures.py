@@ -171,3 +171,20 @@ def test_draw_figures_splits_by_the_axes_a_figure_does_not_show(tmp_path):
     assert sorted(p.name for p in paths) == [f"fig{k}_message_model-{mm}.png" for k in "AB"
                                              for mm in ("inbox", "snapshot")]
     assert all(p.stat().st_size > 1000 for p in paths)
+
+
+def test_every_figure_kind_names_a_drawer_and_its_data():
+    """FIGURE_KINDS is the one table: each entry's drawer exists in figures.py and takes the
+    data its entry says; the grouping axes it shows are grouping axes."""
+    import inspect
+
+    from benchmarks.experiments import figures
+    from benchmarks.experiments.figure_kinds import DATA_KINDS, FIGURE_KINDS, GROUP_AXES
+
+    for kind, spec in FIGURE_KINDS.items():
+        drawer = getattr(figures, spec.drawer)
+        assert spec.data in DATA_KINDS, kind
+        n_inputs = len([p for p in inspect.signature(drawer).parameters.values()
+                        if p.name != "path"])
+        assert n_inputs == (1 if spec.data == "rows" else 2), kind
+        assert set(spec.inside) <= set(GROUP_AXES), kind
