@@ -10,6 +10,8 @@ grid's ``scenario`` / ``algorithm`` is optional; defaults shown)::
     id = "my_sweep"                     # [A-Za-z0-9_-]+, names the results
     title = "Scenario 1, w from 0 to 1"
     paper = "Fig. 2, 3, 4"              # what it reproduces (free text)
+    reproduce = 2                       # shipped definitions only: position in `swarm-ta
+                                        # reproduce` (absent: not part of it); not in the hash
     seeds = 20                          # runs per cell: seeds seed_offset .. seed_offset+seeds-1
     seed_offset = 0
     duration_s = 60.0                   # simulated seconds per run
@@ -64,13 +66,11 @@ from benchmarks.experiments.figure_kinds import FIGURE_KINDS
 from swarm_ta_env.config import MESSAGE_MODELS, WorldConfig, check_range
 from swarm_ta_env.scenarios import scenario_names
 
-EXPERIMENT_IDS = ("sigma_sweep", "w_sweep_s1", "w_sweep_s2", "genomes_s2", "sparse_s2",
-                  "long_term", "long_term_noisy")
 TABLE2 = "table2"
 SCENARIO_NOISE = "scenario"
 SCHEMA_VERSION = 1  # bump when the meaning of a results row changes
 _ID_RE = re.compile(r"^[A-Za-z0-9_-]+$")
-_TOP_KEYS = {"id", "title", "paper", "seeds", "seed_offset", "duration_s", "grid", "world",
+_TOP_KEYS = {"id", "title", "paper", "reproduce", "seeds", "seed_offset", "duration_s", "grid", "world",
              "policy", "record", "figures", "quick"}
 _GRID_KEYS = ("scenario", "algorithm", "w", "sigma_exp", "comm_range_m", "noise_std",
               "message_model")
@@ -253,6 +253,8 @@ def parse_definition(data: dict[str, Any], source: str = "definition") -> Experi
     for k in ("scenario", "algorithm"):
         if k not in grid:
             raise ValueError(f"{source}: missing grid axis {k!r}")
+    if "reproduce" in data:  # which shipped files `swarm-ta reproduce` runs; not a definition field
+        check_range(f"{source}: reproduce", data["reproduce"], 1, integer=True)
     kw: dict[str, Any] = {k: data[k] for k in ("id", "title", "paper", "seeds", "seed_offset",
                                                "duration_s") if k in data}
     w = grid.pop("w", [0.5])
@@ -292,13 +294,35 @@ def load_definition(id_or_path: str | Path) -> ExperimentDefinition:
     return parse_definition(data, source)
 
 
+def _shipped_tables() -> dict[str, dict[str, Any]]:
+    """The TOML table of every shipped ``defs/<id>.toml``, by id (its file name)."""
+    out = {}
+    for p in sorted(resources.files("benchmarks.experiments").joinpath("defs").iterdir(),
+                    key=lambda p: p.name):
+        if p.name.endswith(".toml"):
+            data = tomllib.loads(p.read_text())
+            if data.get("id") != p.name[:-5]:
+                raise ValueError(f"defs/{p.name}: its id {data.get('id')!r} differs from its file name")
+            out[p.name[:-5]] = data
+    return out
+
+
+def _reproduction_ids() -> tuple[str, ...]:
+    """Ids of the shipped definitions with a ``reproduce`` position, in that order."""
+    order = {i: t["reproduce"] for i, t in _shipped_tables().items() if "reproduce" in t}
+    if len(set(order.values())) != len(order):
+        raise ValueError(f"shipped definitions share a reproduce position: {order}")
+    return tuple(sorted(order, key=order.__getitem__))
+
+
+# the experiments of `swarm-ta reproduce` (SPEC section 7), in order: from defs/, nowhere else
+EXPERIMENT_IDS: tuple[str, ...] = _reproduction_ids()
+
+
 def shipped_ids() -> list[str]:
-    """Ids of every shipped definition: the seven of SPEC section 7, then the extras
-    (e.g. ``sigma_sweep_clip``: Table 1 with clipped instead of truncated mutations)."""
-    defs = resources.files("benchmarks.experiments").joinpath("defs")
-    extra = sorted(p.name[:-5] for p in defs.iterdir() if p.name.endswith(".toml")
-                   and p.name[:-5] not in EXPERIMENT_IDS)
-    return [*EXPERIMENT_IDS, *extra]
+    """Ids of every shipped definition: the reproduction's (:data:`EXPERIMENT_IDS`), then the
+    extras (e.g. ``sigma_sweep_clip``: Table 1 with clipped instead of truncated mutations)."""
+    return [*EXPERIMENT_IDS, *(i for i in _shipped_tables() if i not in EXPERIMENT_IDS)]
 
 
 def _definition_text(id_or_path: str | Path) -> tuple[str, str]:
@@ -313,7 +337,7 @@ def _definition_text(id_or_path: str | Path) -> tuple[str, str]:
 
 
 def builtin_definitions() -> list[ExperimentDefinition]:
-    """The seven experiments of SPEC section 7, in order."""
+    """The experiments of ``swarm-ta reproduce`` (SPEC section 7), in order."""
     return [load_definition(i) for i in EXPERIMENT_IDS]
 
 

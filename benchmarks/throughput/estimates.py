@@ -14,22 +14,12 @@ from benchmarks.throughput.harness import numba_threads, result_row
 from benchmarks.throughput.targets import TARGET_REPRODUCTION_S_MAX
 from swarm_ta_env.config import WorldConfig, check_range
 
-# Episodes of the paper reproduction (SPEC section 7), used when benchmarks.experiments is
-# not importable: (cells, runs per cell); 51 weights 0, 0.02, .., 1; four algorithms each;
-# the sigma sweep under both message models.
-_REPRO_FALLBACK = {"sigma_sweep": (6 * 4 * 2, 20), "w_sweep_s1": (51 * 4, 20),
-                   "w_sweep_s2": (51 * 4, 20), "genomes_s2": (4, 20), "sparse_s2": (51 * 4, 20),
-                   "long_term": (3 * 51 * 4, 20), "long_term_noisy": (3 * 51 * 4, 20)}
-
 
 def reproduction_episodes() -> tuple[int, str]:
     """Episodes of the whole paper reproduction and where the count came from."""
-    try:
-        from benchmarks.experiments.definitions import builtin_definitions
+    from benchmarks.experiments.definitions import builtin_definitions
 
-        return sum(d.n_runs for d in builtin_definitions()), "benchmarks.experiments definitions"
-    except (ImportError, ValueError, OSError):  # optional here; fall back to SPEC section 7
-        return sum(c * r for c, r in _REPRO_FALLBACK.values()), "SPEC section 7 (built in)"
+    return sum(d.n_runs for d in builtin_definitions()), "benchmarks.experiments definitions"
 
 
 def measure_experiment(n_seeds: int = 20, duration_s: float = 60.0, *, repeats: int = 3,

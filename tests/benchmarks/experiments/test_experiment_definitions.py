@@ -103,3 +103,24 @@ def test_load_by_id_or_file(write_definition):
         load_definition("no_such_experiment")
     with pytest.raises(ValueError, match="not valid TOML"):
         load_definition(write_definition("id = ", name="bad.toml"))
+
+
+def test_reproduction_ids_come_from_the_shipped_files():
+    """EXPERIMENT_IDS is read from defs/ (each file's ``reproduce`` position): SPEC section 7's
+    seven, in order; a shipped file without the key (sigma_sweep_clip) is an extra only."""
+    from benchmarks.experiments.definitions import EXPERIMENT_IDS, shipped_ids
+
+    assert EXPERIMENT_IDS == ("sigma_sweep", "w_sweep_s1", "w_sweep_s2", "genomes_s2", "sparse_s2",
+                              "long_term", "long_term_noisy")
+    assert "sigma_sweep_clip" in shipped_ids() and "sigma_sweep_clip" not in EXPERIMENT_IDS
+
+
+def test_reproduce_position_is_checked_and_not_hashed():
+    import tomllib
+
+    from benchmarks.experiments.definitions import parse_definition
+
+    base = tomllib.loads('id = "x"\n[grid]\nscenario = ["scenario1"]\nalgorithm = ["static"]\n')
+    assert parse_definition({**base, "reproduce": 3}).hash() == parse_definition(base).hash()
+    with pytest.raises(ValueError, match="reproduce"):
+        parse_definition({**base, "reproduce": 0})
