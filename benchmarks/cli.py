@@ -91,7 +91,8 @@ def _json_safe(value: Any) -> Any:
     return value
 
 
-def _fmt(v: float | None, unit: str = "") -> str:
+def _num(v: float | None, unit: str = "") -> str:
+    """3 significant digits (seconds >= 10: one decimal); "-" for None or a non-finite value."""
     if v is None or (isinstance(v, float) and not math.isfinite(v)):
         return "-"
     if unit == "s":
@@ -133,11 +134,11 @@ def format_table(results: dict[str, Any]) -> str:
     cols = ("what", "B", "N", "rate", "unit", "wall s", "target", "met?", "notes")
     rows = []
     for m in results["measurements"]:
-        target = "-" if m["target"] is None else ("<= " if m["target_kind"] == "max" else ">= ") + _fmt(
+        target = "-" if m["target"] is None else ("<= " if m["target_kind"] == "max" else ">= ") + _num(
             m["target"], m["unit"])
         met = "-" if m["met"] is None else ("yes" if m["met"] else "NO")
         b, n = ("-" if v is None else str(v) for v in (m["B"], m["N"]))
-        rows.append((m["what"], b, n, _fmt(m["rate"], m["unit"]), m["unit"], _fmt(m["wall_s"], "s"),
+        rows.append((m["what"], b, n, _num(m["rate"], m["unit"]), m["unit"], _num(m["wall_s"], "s"),
                      target, met, _notes(m)))
     widths = [max(len(c), *(len(r[i]) for r in rows)) for i, c in enumerate(cols)]
     right = {1, 2, 3, 5}

@@ -103,8 +103,8 @@ class Cell:
     def cell_id(self) -> str:
         """Readable unique key, e.g.
         ``scenario1/baseline_ee/w=0.5/sigma=table2/comm=0.5/noise=scenario/inbox``."""
-        return (f"{self.scenario}/{self.algorithm}/w={self.w:g}/sigma={_fmt(self.sigma_exp)}/"
-                f"comm={self.comm_range_m:g}/noise={_fmt(self.noise_std)}/{self.message_model}")
+        return (f"{self.scenario}/{self.algorithm}/w={self.w:g}/sigma={_setting_text(self.sigma_exp)}/"
+                f"comm={self.comm_range_m:g}/noise={_setting_text(self.noise_std)}/{self.message_model}")
 
     @property
     def resolved_sigma_exp(self) -> float | None:
@@ -114,7 +114,8 @@ class Cell:
         return DEFAULT_SIGMA_EXP.get(self.algorithm)
 
 
-def _fmt(v: float | str) -> str:
+def _setting_text(v: float | str) -> str:
+    """A grid value as it appears in a cell id: a setting name as is, a number in %g."""
     return v if isinstance(v, str) else f"{v:g}"
 
 

@@ -167,7 +167,8 @@ def _best_total(scen: str, w: float) -> float:
     return float(best_total(scen, w, n_robots=20))
 
 
-def _fmt(entry: dict[str, Any], m: str) -> str:
+def _ci_text(entry: dict[str, Any], m: str) -> str:
+    """``mean [ci_low, ci_high]`` of metric ``m`` of a summary entry, or n/a."""
     if m not in entry:
         return "n/a"
     return f"{entry[m]:.2f} [{entry[m + '_ci_low']:.2f}, {entry[m + '_ci_high']:.2f}]"
@@ -198,8 +199,9 @@ def markdown(summary: list[dict[str, Any]], training: dict[str, dict[str, Any]],
                       "|---|---|---|---|---|"]
             for e in summary:
                 if e["scenario"] == scen and e["w"] == w:
-                    lines.append(f"| {LABELS[e['algorithm']]} | {e['regime']} | {_fmt(e, 'peak_total')} | "
-                                 f"{_fmt(e, 'mean_total')} | {_fmt(e, 'optimality_gap')} |")
+                    lines.append(f"| {LABELS[e['algorithm']]} | {e['regime']} | "
+                                 f"{_ci_text(e, 'peak_total')} | {_ci_text(e, 'mean_total')} | "
+                                 f"{_ci_text(e, 'optimality_gap')} |")
             lines.append("")
     lines += ["### Training", "", "| model | timesteps | wall time (s) | rollout transitions / s |",
               "|---|---|---|---|"]
