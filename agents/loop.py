@@ -195,11 +195,9 @@ def run_episodes(algorithm: str | Policy, scenario: str | Scenario = "scenario1"
 
 
 def _add_optimality_gap(metrics: dict[str, np.ndarray], scen: Scenario, w: float, n: int) -> None:
-    try:
-        from swarm_ta_env.pareto import best_total
-    except ImportError:  # the Pareto module is optional at this layer
-        return
-    metrics["optimality_gap"] = float(best_total(scen, w, n_robots=n)) - metrics["peak_total"]
+    from swarm_ta_env.pareto import optimality_gap  # the exact front: loaded only when asked for
+
+    metrics["optimality_gap"] = optimality_gap(scen, w, metrics["peak_total"], n)
 
 
 def view_from_observations(obs: dict[str, np.ndarray], agents: Sequence[str]) -> LoopView:

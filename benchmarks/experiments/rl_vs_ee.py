@@ -17,7 +17,7 @@ Regimes (every number in the outputs says which one it comes from):
 Training runs in sync mode (:mod:`agents.learned.vec_env`); every algorithm is then tested the
 same way: :func:`agents.loop.run_episodes` in the paper's async mode, 60 s, 20 seeds (the
 same seeds for every algorithm), metrics peak total F(t*), mean total fitness per second and
-the optimality gap F*(w) - F(t*) (when :mod:`swarm_ta_env.pareto` is available), each with a
+the optimality gap F*(w) - F(t*) (:func:`swarm_ta_env.pareto.optimality_gap`), each with a
 95% t confidence interval. Writes DIR/rl_vs_ee.md (a section the report can include),
 DIR/rl_vs_ee.png, DIR/rl_vs_ee_runs.csv (one row per run), DIR/rl_vs_ee_summary.csv and the
 models under DIR/models/ (reused by later runs unless ``--retrain``).
@@ -27,7 +27,6 @@ from __future__ import annotations
 
 import argparse
 import json
-import math
 import sys
 import time
 from dataclasses import dataclass
@@ -160,10 +159,9 @@ def summarise(rows: list[dict[str, Any]]) -> list[dict[str, Any]]:
 
 
 def _best_total(scen: str, w: float) -> float:
-    try:
-        from swarm_ta_env.pareto import best_total
-    except ImportError:
-        return math.nan
+    """F*(w) of the paper's 20-robot swarm (exact front, cached)."""
+    from swarm_ta_env.pareto import best_total
+
     return float(best_total(scen, w, n_robots=20))
 
 
@@ -192,9 +190,7 @@ def markdown(summary: list[dict[str, Any]], training: dict[str, dict[str, Any]],
         "Optimality gap = F*(w) - peak total, F*(w) from the exact Pareto front.", ""]
     for scen in dict.fromkeys(e["scenario"] for e in summary):
         for w in dict.fromkeys(e["w"] for e in summary if e["scenario"] == scen):
-            fstar = _best_total(scen, w)
-            star = "" if math.isnan(fstar) else f", F*(w) = {fstar:.2f}"
-            lines += [f"### {scen}, w = {w:g}{star}", "",
+            lines += [f"### {scen}, w = {w:g}, F*(w) = {_best_total(scen, w):.2f}", "",
                       "| algorithm | regime | peak total | mean total / s | optimality gap |",
                       "|---|---|---|---|---|"]
             for e in summary:
@@ -238,10 +234,8 @@ def plot(summary: list[dict[str, Any]], path: Path) -> Path:
                        capsize=2, label=LABELS[algo], hatch="//" if algo.startswith("ppo") else None)
             if m == "peak_total":
                 for i, w in enumerate(ws):
-                    fstar = _best_total(scen, w)
-                    if not math.isnan(fstar):
-                        ax.hlines(fstar, i - 0.45, i + 0.45, colors="k", linestyles="--",
-                                  label="F*(w)" if i == 0 else None)
+                    ax.hlines(_best_total(scen, w), i - 0.45, i + 0.45, colors="k", linestyles="--",
+                              label="F*(w)" if i == 0 else None)
             ax.set_xticks(range(len(ws)), [f"w = {w:g}" for w in ws])
             lo = min(e[m + "_ci_low"] for e in summary if e["scenario"] == scen)
             ax.set_ylim(max(0.0, lo - 1.0), None)

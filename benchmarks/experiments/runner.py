@@ -24,7 +24,6 @@ import threading
 import time
 from collections.abc import Callable, Iterator, Sequence
 from dataclasses import dataclass
-from functools import lru_cache
 from typing import Any
 
 import numpy as np
@@ -63,22 +62,11 @@ class RunSummary:
 
 
 # ----------------------------------------------------------------------------- worker side
-@lru_cache(maxsize=4096)
-def _best_total(scenario: str, noise: float | str, w: float, n_robots: int) -> float | None:
-    try:
-        from swarm_ta_env.pareto import best_total
-    except ImportError:  # the Pareto module is optional
-        return None
-    from swarm_ta_env.scenarios import make_scenario
-
-    scen = make_scenario(scenario, None if isinstance(noise, str) else noise)
-    return float(best_total(scen, w, n_robots=n_robots))
-
-
 def run_cell(definition: ExperimentDefinition,
              cell: Cell) -> tuple[pd.DataFrame, dict[str, np.ndarray] | None]:
     """Run one cell over all seeds: (rows, genome arrays or None)."""
     from agents.loop import run_episodes
+    from swarm_ta_env.pareto import optimality_gap
     from swarm_ta_env.scenarios import make_scenario
 
     world = definition.world_config(cell)
@@ -88,9 +76,7 @@ def run_cell(definition: ExperimentDefinition,
                        policy_kwargs=definition.policy_kwargs(cell), optimality_gap=False,
                        record_series=keep > 0, record_genomes=keep > 0)
     metrics = dict(res.metrics)
-    best = _best_total(cell.scenario, cell.noise_std, cell.w, world.n_robots)
-    if best is not None:
-        metrics["optimality_gap"] = best - metrics["peak_total"]
+    metrics["optimality_gap"] = optimality_gap(scen, cell.w, metrics["peak_total"], world.n_robots)
     config = dict(res.config)
     policy_name = config.pop("algorithm", cell.algorithm)
     n = len(res.seeds)
