@@ -211,7 +211,8 @@ def act_one(prm, fires, x, pi, y, rho, inbox_n, inbox, ps, rng, out_x, out_y, ou
 
 
 @njit(cache=True, parallel=True)
-def reset_batch(ps):
+def reset_policy_states(ps):
+    """:func:`reset_policy_state` of every environment of ps[B, fields, N]."""
     for b in prange(ps.shape[0]):
         reset_policy_state(ps[b])
 
@@ -252,7 +253,7 @@ class RuleBasedPolicy(Policy):
         if len(seeds) != n_envs:
             raise ValueError(f"policy reset needs {n_envs} seeds, got {len(seeds)}")
         self.state = np.zeros((n_envs, N_PS, n_robots))
-        reset_batch(self.state)
+        reset_policy_states(self.state)
         self.rng = seed_states(seeds)[1]
         self._out = np.zeros((3, n_envs, n_robots))
         self._act_k = act_one if n_envs == 1 else act_batch  # a parallel launch costs more than one env
