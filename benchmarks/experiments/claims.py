@@ -19,11 +19,11 @@ import pandas as pd
 from scipy import stats
 
 from benchmarks.experiments.findings import (
-    AFF,
-    BASE,
-    BI,
+    AFF_NAME,
+    BASE_NAME,
+    BI_NAME,
     EE,
-    IRW,
+    IRW_NAME,
     PAPER4,
     RECON,
     WORDING,
@@ -59,27 +59,27 @@ def check_w_sweep_s1(res: Any) -> list[Finding]:
         out.append(Finding(eid, "closeness to the Pareto front (Fig. 2, 3)",
                            "Bi-objective EE's peaks are very close to the front, closer than the others.",
                            "mean optimality gap at w >= 0.3: " + alg_text(gaps) + quick_note(res) + ".",
-                           min(gaps, key=gaps.get) == BI, WORDING))
+                           min(gaps, key=gaps.get) == BI_NAME, WORDING))
     mid = (df["w"] >= 0.3) & (df["w"] < 0.7)
     skew = {a: float((s["peak_local"] - s["peak_global"]).mean()) for a, s in df[mid].groupby("algorithm")}
     out.append(Finding(eid, "Baseline EE favours local fitness (Fig. 2)",
                        "Baseline EE's peaks cluster at high local, low global fitness except at w > 0.7.",
                        "mean (peak L - peak G) at 0.3 <= w < 0.7: " + alg_text(skew) + ".",
-                       skew[BASE] > 0 and skew[BASE] > skew[BI], WORDING))
+                       skew[BASE_NAME] > 0 and skew[BASE_NAME] > skew[BI_NAME], WORDING))
     conv = means_by(df, "convergence_time", ["algorithm", "w"])
     piv = conv.pivot(index="w", columns="algorithm", values="convergence_time_mean")
-    slope = float(np.polyfit(piv.index, piv[IRW], 1)[0])
+    slope = float(np.polyfit(piv.index, piv[IRW_NAME], 1)[0])
     means = {a: float(piv[a].mean()) for a in piv.columns}
     out.append(Finding(eid, "convergence of individual random walk (Fig. 4a)",
                        "it is usually slower than the others and its convergence time grows with w.",
                        f"mean convergence time over w (s): {alg_text(means, 1)}; its slope "
                        f"{slope:+.1f} s per unit w.",
-                       max(means, key=means.get) == IRW and slope > 0, WORDING))
-    fastest = float((piv.idxmin(axis=1) == BASE).mean())
+                       max(means, key=means.get) == IRW_NAME and slope > 0, WORDING))
+    fastest = float((piv.idxmin(axis=1) == BASE_NAME).mean())
     out.append(Finding(eid, "Baseline EE converges fastest (Fig. 4a)", "for most of the w values.",
                        f"it has the lowest mean convergence time at {100 * fastest:.0f}% of the w values.",
                        fastest > 0.5, WORDING))
-    bi_slower = piv[BI] > piv[[BASE, AFF]].max(axis=1)
+    bi_slower = piv[BI_NAME] > piv[[BASE_NAME, AFF_NAME]].max(axis=1)
     lo, hi = float(bi_slower[piv.index < 0.7].mean()), float(bi_slower[piv.index >= 0.7].mean())
     out.append(Finding(eid, "Bi-objective EE convergence (Fig. 4a)",
                        "slightly slower than the two other EE variants except at high w.",
@@ -96,9 +96,9 @@ def _best_mean_total(df: pd.DataFrame, eid: str, w_lo: float, w_hi: float, fig: 
     for scen, sub in s.groupby("scenario"):
         piv = sub.pivot(index="w", columns="algorithm", values="mean_total_mean")
         rng = piv[(piv.index >= w_lo - 1e-9) & (piv.index <= w_hi + 1e-9)]
-        others = [a for a in piv.columns if a != BI]
-        share = float((rng.idxmax(axis=1) == BI).mean())
-        margin = float((rng[BI] - rng[others].max(axis=1)).mean())
+        others = [a for a in piv.columns if a != BI_NAME]
+        share = float((rng.idxmax(axis=1) == BI_NAME).mean())
+        margin = float((rng[BI_NAME] - rng[others].max(axis=1)).mean())
         out.append(Finding(eid, f"Bi-objective EE's mean total, {scen} ({fig})",
                            f"Bi-objective EE outperforms the others at w from {w_lo:g} to {w_hi:g}.",
                            f"it has the highest mean total at {100 * share:.0f}% of those w values; mean "
@@ -118,13 +118,13 @@ def check_w_sweep_s2(res: Any) -> list[Finding]:
                        "individual random walk fails to reach the optimal local fitness of about 20, "
                        "unlike Baseline EE and Bi-objective EE.",
                        "mean peak local fitness at w <= 0.1: " + alg_text(low) + ".",
-                       low[IRW] < low[BASE] and low[IRW] < low[BI], WORDING))
+                       low[IRW_NAME] < low[BASE_NAME] and low[IRW_NAME] < low[BI_NAME], WORDING))
     if "optimality_gap" in df:
         gaps = _per_alg(df, "optimality_gap", df["w"] >= 0.3)
         out.append(Finding(eid, "higher global fitness as w grows (Fig. 6, 7)",
                            "Bi-objective EE significantly outperforms the other algorithms.",
                            "mean optimality gap at w >= 0.3: " + alg_text(gaps) + quick_note(res) + ".",
-                           min(gaps, key=gaps.get) == BI, WORDING))
+                           min(gaps, key=gaps.get) == BI_NAME, WORDING))
     return out
 
 
@@ -132,10 +132,10 @@ def check_genomes_s2(res: Any) -> list[Finding]:
     """Fig. 8-9 claims: consensus of Baseline EE, xbar of the others."""
     df, eid, out = res.df, res.definition.id, []
     late = _late_xbar(res)
-    expect = {BASE: ("the whole population converges to one of the two local optima (consensus).", None),
-              IRW: ("the population splits into two subgroups; xbar stays around 0.5.", 0.5),
-              AFF: ("the population splits into two subgroups; xbar stays around 0.5.", 0.5),
-              BI: ("the population splits into two subgroups and xbar moves to around 0.8.", 0.8)}
+    expect = {BASE_NAME: ("the whole population converges to one of the two local optima (consensus).", None),
+              IRW_NAME: ("the population splits into two subgroups; xbar stays around 0.5.", 0.5),
+              AFF_NAME: ("the population splits into two subgroups; xbar stays around 0.5.", 0.5),
+              BI_NAME: ("the population splits into two subgroups and xbar moves to around 0.8.", 0.8)}
     for alg, (claim, target) in expect.items():
         d = df[df["algorithm"] == alg]
         if d.empty:
@@ -146,14 +146,14 @@ def check_genomes_s2(res: Any) -> list[Finding]:
         ours = (f"consensus (final genome std < {CONSENSUS_STD}) in {int(cons.sum())}/{len(d)} runs; "
                 f"final xbar {xb.mean():.2f} ± {_half(xb):.2f}; xbar averaged over the last third of "
                 f"the runs {x_late:.2f}; mean final genome std {d['final_genome_std'].mean():.3f}")
-        if alg == BASE:
+        if alg == BASE_NAME:
             near_hi = int(((xb > 0.65) & cons).sum())
             ours += f"; of the consensus runs {near_hi} end near the optimum at 1.0, the rest near 0.3"
             ok = bool(cons.mean() >= 0.5)
         else:
             ok = bool(cons.mean() < 0.5 and abs(x_late - target) <= AROUND)
         reason = WORDING
-        if alg == AFF and "affinity_scale" in d:
+        if alg == AFF_NAME and "affinity_scale" in d:
             scale = float(d["affinity_scale"].iloc[0])
             reason += (f"; with affinity_scale {scale:g} the factor exp(-|x_n - x_m| / {scale:g}) stays "
                        f"above {np.exp(-1 / scale):.2f} over the whole genome range, a weak bias, so "
@@ -183,7 +183,7 @@ def check_sparse(res: Any, full: Any) -> list[Finding]:
         return []
     sparse, dense = _per_alg(res.df, "peak_total"), _per_alg(full.df, "peak_total")
     change = {a: 100 * (sparse[a] - dense[a]) / dense[a] for a in sparse if a in dense}
-    ok = change[BI] > max(change[BASE], change[AFF])
+    ok = change[BI_NAME] > max(change[BASE_NAME], change[AFF_NAME])
     return [Finding(res.definition.id, "sparse communication (Fig. 10)",
                     "Baseline EE and EE with affinity bias lose much performance; Bi-objective EE keeps "
                     "a high performance (with some drop).",
@@ -201,18 +201,18 @@ def check_long_term(res: Any) -> list[Finding]:
     adv_bi, aff_gain = {}, {}
     for scen, d in df.groupby("scenario"):
         small, large = _per_alg(d, "mean_total", d["w"] < 0.3), _per_alg(d, "mean_total", d["w"] >= 0.5)
-        ok = all(small[a] > small[IRW] for a in EE) and all(large[a] < large[IRW] for a in EE)
+        ok = all(small[a] > small[IRW_NAME] for a in EE) and all(large[a] < large[IRW_NAME] for a in EE)
         out.append(Finding(eid, f"EE variants vs random walk, {scen} (Fig. 12)",
                            "Baseline EE and EE with affinity bias beat individual random walk at small w "
                            "and are overtaken at medium and large w.",
                            f"mean total at w < 0.3: {alg_text(small)}; at w >= 0.5: {alg_text(large)}.",
                            ok, RECON + _initial_split_note(scen)))
         mid = _per_alg(d, "mean_total", (d["w"] >= 0.3) & (d["w"] < 0.7))
-        aff_gain[scen] = mid[AFF] - mid[BASE]
+        aff_gain[scen] = mid[AFF_NAME] - mid[BASE_NAME]
         hi = d[d["w"] >= 0.3]
         piv = means_by(hi, "mean_total", ["algorithm", "w"]).pivot(index="w", columns="algorithm",
                                                               values="mean_total_mean")
-        adv_bi[scen] = float((piv[BI] - piv.drop(columns=BI).max(axis=1)).mean())
+        adv_bi[scen] = float((piv[BI_NAME] - piv.drop(columns=BI_NAME).max(axis=1)).mean())
     scen = sorted(aff_gain)
     out.append(Finding(eid, "EE with affinity bias at medium w (Fig. 12)",
                        "it performs best and beats Baseline EE in Scenario 3.1; the advantage shrinks "
@@ -254,13 +254,14 @@ def check_noise(res: Any, clean: Any) -> list[Finding]:
                            "drop of the mean total (over scenarios and w) with noise 0.1: "
                            + ", ".join(f"{label(a)} {v:.1f}%" for a, v in drop.items())
                            + quick_note(res) + ".",
-                           max(drop, key=drop.get) == IRW and drop[BI] > max(drop[BASE], drop[AFF]), RECON))
+                           max(drop, key=drop.get) == IRW_NAME
+                           and drop[BI_NAME] > max(drop[BASE_NAME], drop[AFF_NAME]), RECON))
     band = (df["w"] >= 0.4 - 1e-9) & (df["w"] <= 0.8 + 1e-9)
     s = means_by(df[band], "mean_total", ["scenario", "w", "algorithm"])
     ok_share = []
     for _, g in s.groupby(["scenario", "w"]):
         g = g.set_index("algorithm")
-        ok_share.append(g.loc[BI, "mean_total_hi"] >= g.drop(index=BI)["mean_total_mean"].max())
+        ok_share.append(g.loc[BI_NAME, "mean_total_hi"] >= g.drop(index=BI_NAME)["mean_total_mean"].max())
     share = float(np.mean(ok_share)) if ok_share else np.nan
     out.append(Finding(eid, "Bi-objective EE under noise at 0.4 <= w <= 0.8 (Fig. 13)",
                        "consistently equivalent to or better than the other algorithms.",

@@ -13,10 +13,10 @@ import pandas as pd
 from scipy import stats
 
 from benchmarks.experiments.findings import (
-    AFF,
-    BASE,
-    BI,
-    IRW,
+    AFF_NAME,
+    BASE_NAME,
+    BI_NAME,
+    IRW_NAME,
     WORDING,
     Finding,
     alg_text,
@@ -124,7 +124,8 @@ def _trends(res: Any) -> list[Finding]:
     best = {a: float(s.loc[s[s["algorithm"] == a]["mean_total_mean"].idxmax(), "sigma_exp"])
             for a in algorithm_order(list(s["algorithm"].unique()))}
     lowest = min(best.values())
-    ok = best.get(IRW) == 0.05 and all(best[a] == lowest for a in (BASE, AFF, BI) if a in best)
+    ok = best.get(IRW_NAME) == 0.05 and all(best[a] == lowest for a in (BASE_NAME, AFF_NAME, BI_NAME)
+                                            if a in best)
     out.append(Finding(res.definition.id, "best sigma_exp for the mean total",
                        "individual random walk peaks at sigma 0.05; the EE variants' mean total "
                        "decreases as sigma grows (best at 0.01).",

@@ -13,9 +13,11 @@ import pandas as pd
 
 from benchmarks.experiments.tables import label, summarize
 
-EE = ("baseline_ee", "affinity_ee")
-IRW, BASE, AFF, BI = "individual_random_walk", "baseline_ee", "affinity_ee", "biobjective_ee"
-PAPER4 = (IRW, BASE, AFF, BI)
+# the paper's algorithms by name (agents.rule_based.IRW etc. are their integer codes)
+IRW_NAME, BASE_NAME = "individual_random_walk", "baseline_ee"
+AFF_NAME, BI_NAME = "affinity_ee", "biobjective_ee"
+EE = (BASE_NAME, AFF_NAME)
+PAPER4 = (IRW_NAME, BASE_NAME, AFF_NAME, BI_NAME)
 WORDING = ("SPEC section 8: where the paper describes emergent behaviour in words this model need "
            "not agree; the algorithms follow SPEC section 4's readings of the pseudo-code")
 RECON = "Scenarios 3.x are reconstructions (SPEC section 3): the paper's Table 3 is missing"
