@@ -119,7 +119,7 @@ def _notes(m: dict[str, Any]) -> str:
     if "episodes_per_s" in m:
         parts.append(f"{m['episodes_per_s']:.0f} episodes/s")
     if "parts_s" in m:
-        parts.append(", ".join(f"{k} {v:.1f}" for k, v in m["parts_s"].items() if k != "total"))
+        parts.append(", ".join(f"{k} {v:.2g}" for k, v in m["parts_s"].items() if k != "total"))
     return "; ".join(parts)
 
 

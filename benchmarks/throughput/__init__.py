@@ -4,7 +4,9 @@ Split by concern: :mod:`~benchmarks.throughput.harness` (the result row, machine
 :mod:`~benchmarks.throughput.targets` (the issues' numbers, the grids),
 :mod:`~benchmarks.throughput.paths` (engine, fused, policy and PettingZoo throughput),
 :mod:`~benchmarks.throughput.estimates` (a Table-1 cell, the reproduction estimate),
-:mod:`~benchmarks.throughput.compile_probe` (cold compilation); :func:`run_all` runs them all.
+:mod:`~benchmarks.throughput.compile_probe` (cold compilation),
+:mod:`~benchmarks.throughput.startup` (command start-up, cached-kernel loading);
+:func:`run_all` runs them all.
 
 Every ``measure_*`` function returns one plain dict (JSON-ready) with at least::
 
@@ -41,6 +43,7 @@ from benchmarks.throughput.paths import (
     measure_pettingzoo,
     measure_policy_cost,
 )
+from benchmarks.throughput.startup import measure_kernel_load, measure_startup
 from benchmarks.throughput.targets import (
     GRID_B,
     GRID_N,
@@ -49,18 +52,20 @@ from benchmarks.throughput.targets import (
     QUICK_GRID_N,
     TARGET_COST_RATIO_MAX,
     TARGET_EE_N20_B1024,
+    TARGET_HELP_S_MAX,
     TARGET_PETTINGZOO,
     TARGET_REPRODUCTION_S_MAX,
+    TARGET_RUN_ONE_SEED_S_MAX,
     TARGET_STATIC_N20_B1024,
 )
 from swarm_ta_env.config import check_range
 
 __all__ = ["GRID_B", "GRID_N", "PAPER_ALGORITHMS", "PATHS", "QUICK_GRID_B", "QUICK_GRID_N",
-           "TARGET_COST_RATIO_MAX", "TARGET_EE_N20_B1024", "TARGET_PETTINGZOO",
-           "TARGET_REPRODUCTION_S_MAX", "TARGET_STATIC_N20_B1024", "cost_ratios", "machine_info",
-           "measure_compile", "measure_engine", "measure_experiment", "measure_grid",
-           "measure_pettingzoo", "measure_policy_cost", "numba_threads", "reproduction_episodes",
-           "result_row", "run_all"]
+           "TARGET_COST_RATIO_MAX", "TARGET_EE_N20_B1024", "TARGET_HELP_S_MAX", "TARGET_PETTINGZOO",
+           "TARGET_REPRODUCTION_S_MAX", "TARGET_RUN_ONE_SEED_S_MAX", "TARGET_STATIC_N20_B1024",
+           "cost_ratios", "machine_info", "measure_compile", "measure_engine", "measure_experiment",
+           "measure_grid", "measure_kernel_load", "measure_pettingzoo", "measure_policy_cost",
+           "measure_startup", "numba_threads", "reproduction_episodes", "result_row", "run_all"]
 
 
 def run_all(*, quick: bool = False, seconds: float | None = None, compile_cold: bool | None = None,
@@ -69,11 +74,12 @@ def run_all(*, quick: bool = False, seconds: float | None = None, compile_cold: 
 
     Full: the static grid B in {1, 64, 1024} x N in {20, 200, 2000} on both paths, cost ratios,
     the fused B = 1024, N = 20 cell on one thread (parallel efficiency), bi-objective EE at
-    B = 1024, N = 20, PettingZoo, a Table-1 cell and the reproduction estimate (in process,
-    and one numba thread per worker process), cold compilation (``compile_cold``; default:
-    not with ``quick``). ``quick``: B in {1, 64} x N in {20, 200}, EE at B = 64, 0.1 s cells,
-    a 5-seed x 10 s cell (a few seconds). ``seconds``: minimum wall time per cell (default
-    1.5 s, quick 0.1 s)."""
+    B = 1024, N = 20, PettingZoo, start-up (``swarm-ta --help``, a one-seed ``run``, loading
+    the cached kernels; 5 fresh processes each), a Table-1 cell and the reproduction estimate
+    (in process, and one numba thread per worker process), cold compilation (``compile_cold``;
+    default: not with ``quick``). ``quick``: B in {1, 64} x N in {20, 200}, EE at B = 64,
+    0.1 s cells, one process per start-up figure, a 5-seed x 10 s cell (a few seconds).
+    ``seconds``: minimum wall time per cell (default 1.5 s, quick 0.1 s)."""
     secs = (0.1 if quick else 1.5) if seconds is None else seconds
     check_range("seconds", secs, 0, 600)
     compile_cold = (not quick) if compile_cold is None else compile_cold
@@ -90,6 +96,9 @@ def run_all(*, quick: bool = False, seconds: float | None = None, compile_cold: 
     for actions in ("static", "random"):
         note(f"pettingzoo {actions}")
         measurements.append(measure_pettingzoo(20, actions=actions, seconds=secs))
+    note("start-up")
+    measurements += measure_startup(repeats=1 if quick else 5)
+    measurements.append(measure_kernel_load(repeats=1 if quick else 5))
     note("Table-1 cell")
     if quick:
         measurements += measure_experiment(5, 10.0, repeats=1)

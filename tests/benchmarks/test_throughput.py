@@ -149,3 +149,23 @@ def test_table_has_one_row_per_measurement_with_target_verdicts() -> None:
 def test_cli_rejects_negative_seconds(capsys: pytest.CaptureFixture) -> None:
     assert main(["bench", "--seconds", "-1"]) == 2
     assert "--seconds" in capsys.readouterr().err
+
+
+def test_startup_rows_time_real_commands_against_the_targets() -> None:
+    rows = T.measure_startup(repeats=3)
+    assert [r["name"] for r in rows] == ["startup/help", "startup/run_one_seed"]
+    for r, target in zip(rows, (T.TARGET_HELP_S_MAX, T.TARGET_RUN_ONE_SEED_S_MAX), strict=True):
+        assert r["target"] == target and r["target_kind"] == "max" and r["unit"] == "s"
+        assert len(r["walls_s"]) == 3 and r["rate"] == sorted(r["walls_s"])[1]  # the median
+        assert r["met"] is (r["rate"] <= target)
+    # a run imports numpy and numba and loads kernels; --help does none of it
+    assert rows[0]["rate"] < rows[1]["rate"]
+
+
+def test_kernel_load_row_splits_a_fresh_process_into_phases() -> None:
+    r = T.measure_kernel_load(repeats=1)
+    assert r["name"] == "startup/kernel_load" and r["unit"] == "s"
+    parts = r["parts_s"]
+    assert set(parts) == {"import numpy", "import numba", "import project", "first run", "second run"}
+    assert r["rate"] == pytest.approx(parts["first run"] - parts["second run"])
+    assert r["rate"] > 0  # the first run of a process loads the kernels, the second does not
