@@ -106,9 +106,14 @@ def check_part(part: Path, recorded: str | None, seeds: int) -> str | None:
     ``seed``, span exactly the cells its name says and hold ``seeds`` rows per cell."""
     if recorded is not None:
         digest = sha256_of(part)
-        if digest != recorded:
-            return f"checksum {digest[:12]}... differs from the recorded {recorded[:12]}..."
-        return None
+        if digest == recorded:
+            return None
+        how = f"checksum {digest[:12]}... differs from the recorded {recorded[:12]}..."
+        try:
+            pq.read_table(part)
+        except (pa.ArrowException, OSError) as exc:
+            return f"unreadable ({str(exc).splitlines()[0]}); {how}"
+        return f"altered bytes (it still reads as Parquet); {how}"
     span = _part_range(part)
     if span is None:
         return "its name is not part-FIRST-LAST.parquet"
