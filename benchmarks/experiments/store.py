@@ -330,9 +330,15 @@ def read_definition(path: str | Path) -> ExperimentDefinition:
 
 
 def read_results(path: str | Path) -> tuple[ExperimentDefinition, pd.DataFrame]:
-    """(definition, rows) of a results folder: results.parquet when complete, else the parts."""
+    """(definition, rows) of a results folder: results.parquet when complete, else the parts.
+    Raises ValueError naming the first damaged file (:func:`verify_folder`; an unreadable
+    manifest alone does not count, the data is checked by reading it then)."""
     path = Path(path)
     definition = read_definition(path)
+    damaged = [d for d in verify_folder(path) if d.file != MANIFEST_FILE]
+    if damaged:
+        raise ValueError(f"{path}: {len(damaged)} damaged file(s), first {damaged[0].describe()}; "
+                         "run the same experiment command again to recompute them")
     final = path / RESULTS_FILE
     table = pq.read_table(final).to_pandas() if final.exists() else load_parts(path)
     return definition, table

@@ -102,6 +102,8 @@ def test_a_damaged_results_file_and_manifest_are_named_and_rewritten(stored, cap
     d, out, full = stored
     _flip(out / RESULTS_FILE)
     assert [x.file for x in verify_folder(out)] == [RESULTS_FILE]
+    with pytest.raises(ValueError, match=f"damaged {RESULTS_FILE}"):
+        read_results(out)  # a report never reads a damaged table
     summary = run_experiment(d, out, workers=1, progress=False)
     assert summary.cells_run == 0  # the parts are intact: nothing to recompute
     assert f"damaged {RESULTS_FILE}" in capsys.readouterr().err
