@@ -51,7 +51,9 @@ ANIMATION_DPI = 80
 # ---------------------------------------------------------------------------- shared options
 def _add_cell_options(p: argparse.ArgumentParser) -> None:
     p.add_argument("--algorithm", required=True, metavar="NAME",
-                   help=f"one of {', '.join(policy_names())}, or sb3:MODEL.zip")
+                   help=f"one of {', '.join(policy_names())}, sb3:MODEL.zip, a plug-in "
+                        "package.module:factory or an installed swarm_ta.policies name "
+                        "(plug-ins and models run code: load only what you trust)")
     p.add_argument("--scenario", required=True, metavar="NAME",
                    help=f"one of {', '.join(scenario_names())}")
     p.add_argument("--w", type=float, required=True, help="weight of the global objective, in [0, 1]")
@@ -95,7 +97,7 @@ def scenario_from_args(args: argparse.Namespace) -> Scenario:
 def policy_from_args(args: argparse.Namespace) -> Policy:
     """The policy by name (``sb3:MODEL.zip`` is passed to the registry as is)."""
     kwargs = {} if args.sigma_exp is None else {"sigma_exp": args.sigma_exp}
-    if kwargs and args.algorithm.startswith(SB3_PREFIX):
+    if kwargs and args.algorithm not in policy_names():  # sb3: models and plug-ins take none
         raise ValueError(f"--sigma-exp applies to the rule-based algorithms only, not {args.algorithm!r}")
     try:
         return make_policy(args.algorithm, **kwargs)
@@ -162,6 +164,10 @@ def run_command(args: argparse.Namespace) -> int:
     policy = policy_from_args(args)
     results = run_episodes(policy, scen, args.w, args.seeds, world, seed_offset=args.seed_offset,
                            progress=True)
+    if args.algorithm not in policy_names() and not args.algorithm.startswith(SB3_PREFIX):
+        # a plug-in: the algorithm string names the run, the policy's own name is kept beside it
+        results.config = {**results.config, "algorithm": args.algorithm,
+                          "policy_name": results.config.get("algorithm")}
     note: Callable[[str], None] = (lambda s: print(s, file=sys.stderr)) if args.json else print
     if args.json:
         print(json.dumps(json_payload(results, args.seed_offset), allow_nan=False))

@@ -1,7 +1,9 @@
 """Policies by name: the one explicit table of every controller.
 
 ``make_policy("biobjective_ee", sigma_exp=0.05)``; ``make_policy("sb3:model.zip")`` loads a
-trained stable-baselines3 model (needs the ``rl`` extra).
+trained stable-baselines3 model (needs the ``rl`` extra); any other name is a user plug-in,
+``"package.module:factory"`` or a name registered in the ``swarm_ta.policies`` entry-point
+group (:mod:`agents.plugins`; loading one runs its code).
 """
 
 from __future__ import annotations
@@ -41,5 +43,11 @@ def make_policy(name: str | Policy, **kwargs: Any) -> Policy:
 
         return load_sb3_policy(name[len(SB3_PREFIX):], **kwargs)
     if name not in POLICIES:
-        raise ValueError(f"unknown algorithm {name!r}; known: {', '.join(POLICIES)}, or sb3:MODEL.zip")
+        # plug-ins: imported here, not at module level (a plug-in may import this module)
+        from agents.plugins import is_plugin_name, make_plugin_policy
+
+        if isinstance(name, str) and is_plugin_name(name):
+            return make_plugin_policy(name, **kwargs)
+        raise ValueError(f"unknown algorithm {name!r}; known: {', '.join(POLICIES)}, sb3:MODEL.zip, "
+                         "package.module:factory, or a swarm_ta.policies entry-point name")
     return POLICIES[name](**kwargs)

@@ -23,6 +23,7 @@ _COMMANDS: dict[str, str] = {
     "report": "benchmarks.experiments.cli:register_report",
     "train": "agents.learned.cli:register_train",
     "rl-vs-ee": "agents.learned.rl_vs_ee:register",
+    "benchmark": "benchmarks.leaderboard.cli:add_parser",
 }
 
 

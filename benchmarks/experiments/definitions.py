@@ -40,7 +40,10 @@ grid's ``scenario`` / ``algorithm`` is optional; defaults shown)::
     w_step = 0.1                        # only when w is a range
     duration_s = 20.0
 
-Learned policies (``sb3:PATH``) take no sigma_exp: give them ``sigma_exp = ["table2"]``.
+Learned policies (``sb3:PATH``) and user plug-ins (``package.module:factory`` or a
+``swarm_ta.policies`` entry-point name, :mod:`agents.plugins`; each worker imports it by name)
+take no sigma_exp and no [policy] options: give them ``sigma_exp = ["table2"]``. The
+algorithm string keys the cells and the ``algorithm`` column of the results.
 The definition hash (:meth:`ExperimentDefinition.hash`) covers every field that changes the
 results table (not title, paper, figures or quick); a results folder records it.
 """
@@ -58,6 +61,7 @@ from importlib import resources
 from pathlib import Path
 from typing import Any
 
+from agents.plugins import is_plugin_name
 from agents.registry import POLICIES, SB3_PREFIX
 from agents.rule_based import DEFAULT_SIGMA_EXP
 from swarm_ta_env.config import MESSAGE_MODELS, WorldConfig, check_range
@@ -180,8 +184,8 @@ class ExperimentDefinition:
 
     def policy_kwargs(self, cell: Cell) -> dict[str, Any]:
         """Options passed to make_policy for a cell (none for learned policies)."""
-        if cell.algorithm.startswith(SB3_PREFIX):
-            return {}
+        if cell.algorithm.startswith(SB3_PREFIX) or cell.algorithm not in POLICIES:
+            return {}  # learned policies and plug-ins are built with no options
         return {**dict(self.policy), "sigma_exp": cell.resolved_sigma_exp}
 
     # ----- variants, identity
@@ -331,12 +335,14 @@ def _validate(d: ExperimentDefinition) -> None:
         if s not in known_scen:
             raise ValueError(f"grid.scenario: unknown scenario {s!r}; known: {', '.join(known_scen)}")
     for a in d.algorithm:
-        if not isinstance(a, str) or not (a in POLICIES or a.startswith(SB3_PREFIX)):
+        if not isinstance(a, str) or not (a in POLICIES or a.startswith(SB3_PREFIX)
+                                          or is_plugin_name(a)):
             raise ValueError(f"grid.algorithm: unknown algorithm {a!r}; known: "
-                             f"{', '.join(POLICIES)}, or sb3:MODEL.zip")
-        if a.startswith(SB3_PREFIX) and any(s != TABLE2 for s in d.sigma_exp):
-            raise ValueError(f"grid.algorithm {a!r} is a learned policy: it takes no sigma_exp; "
-                             "use sigma_exp = [\"table2\"] or a separate definition")
+                             f"{', '.join(POLICIES)}, sb3:MODEL.zip, package.module:factory, "
+                             "or a swarm_ta.policies entry-point name")
+        if a not in POLICIES and any(s != TABLE2 for s in d.sigma_exp):
+            raise ValueError(f"grid.algorithm {a!r} is a learned policy or plug-in: it takes no "
+                             "sigma_exp; use sigma_exp = [\"table2\"] or a separate definition")
     for w in d.w:
         check_range("grid.w", w, 0.0, 1.0)
     for s in d.sigma_exp:
