@@ -151,11 +151,11 @@ def write_outputs(board: pd.DataFrame, scores: pd.DataFrame, suite: Suite, out: 
     paths = [out / name for name in OUTPUT_FILES]
     csv, md, png, pdf, parquet = paths
     title = f"{suite.name} ({variant}: {seeds} seeds, {duration_s:g} s episodes)"
+    with atomic_path(png) as png_tmp, atomic_path(pdf) as pdf_tmp:  # one drawing, two formats
+        draw_leaderboard(board, suite, [Path(png_tmp), Path(pdf_tmp)], title)
     writers: list[tuple[Path, Any]] = [
         (csv, lambda tmp: board.to_csv(tmp, index=False)),
         (parquet, lambda tmp: scores.to_parquet(tmp, index=False)),
-        (png, lambda tmp: draw_leaderboard(board, suite, Path(tmp), title)),
-        (pdf, lambda tmp: draw_leaderboard(board, suite, Path(tmp), title)),
         (md, lambda tmp: Path(tmp).write_text(markdown(board, suite, variant, seeds, duration_s,
                                                        REFERENCE_ALGORITHMS, png.name))),
     ]

@@ -7,6 +7,7 @@ mean score over seeds; one colour scale (fraction of F*(w)) serves both panels.
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from pathlib import Path
 
 import numpy as np
@@ -25,8 +26,11 @@ def score_matrix(board: pd.DataFrame, metric: str, algorithms: list[str],
     return d.loc[algorithms, columns].to_numpy(dtype=np.float64)
 
 
-def draw_leaderboard(board: pd.DataFrame, suite: Suite, path: Path, title: str = "") -> Path:
-    """Write the figure to ``path`` (format from its extension: .png, .pdf, .svg)."""
+def draw_leaderboard(board: pd.DataFrame, suite: Suite, paths: Path | Sequence[Path],
+                     title: str = "") -> list[Path]:
+    """Draw the figure once and write it to each path (format from the extension: .png, .pdf,
+    .svg)."""
+    paths = [paths] if isinstance(paths, Path) else list(paths)
     import matplotlib
 
     matplotlib.use("Agg")
@@ -74,6 +78,7 @@ def draw_leaderboard(board: pd.DataFrame, suite: Suite, path: Path, title: str =
     fig.colorbar(image, ax=axes[:, 0].tolist(), shrink=0.8, label="score")
     if title:
         fig.suptitle(title, fontsize=10)
-    fig.savefig(path, dpi=FIGURE_DPI)
+    for path in paths:
+        fig.savefig(path, dpi=FIGURE_DPI, format=path.suffix.lstrip(".").lower() or None)
     plt.close(fig)
-    return path
+    return paths
