@@ -45,6 +45,8 @@ COMMANDS: dict[str, Command] = {
     "rl-vs-ee": Command("benchmarks.experiments.rl_vs_ee:register",
                         "benchmark PPO against the four EE algorithms (two regimes); "
                         "write into DIR/rl_vs_ee so that `swarm-ta report DIR` includes it"),
+    "benchmark": Command("benchmarks.leaderboard.cli:add_parser",
+                         "score policies on the task suite (normalised by F*) and write a leaderboard"),
 }
 
 
