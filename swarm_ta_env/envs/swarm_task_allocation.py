@@ -2,7 +2,8 @@
 
 The env owns no dynamics: every call translates dicts of per-robot actions into the engine's
 ``end_tick`` arrays and the engine's state views into per-robot observations (SPEC sections
-1, 2 and 5). One env is one engine environment (``n_envs = 1``).
+1, 2 and 5) through the encoder shared with the native TorchRL env
+(:mod:`swarm_ta_env.envs.encoding`). One env is one engine environment (``n_envs = 1``).
 """
 
 from __future__ import annotations
@@ -12,73 +13,41 @@ from typing import Any, ClassVar
 import gymnasium
 import numpy as np
 from gymnasium import spaces
-from numba import njit
 from pettingzoo import AECEnv, ParallelEnv
 from pettingzoo.utils.conversions import parallel_to_aec
 
 from swarm_ta_env import layout as L
 from swarm_ta_env.config import WorldConfig, check_range
 from swarm_ta_env.engine import SwarmEngine
+from swarm_ta_env.envs import contract as C
+from swarm_ta_env.envs import encoding as E
+from swarm_ta_env.envs.contract import ACTION_FIELDS
+from swarm_ta_env.envs.encoding import N_OWN, N_SLOT, observation_size, state_size
 from swarm_ta_env.scenarios import Scenario, make_scenario
 
-OWN_FIELDS = ("x", "pi", "y", "rho", "acting", "n_neighbours")
-SLOT_FIELDS = ("x", "pi", "y", "rho", "valid")
-N_OWN = len(OWN_FIELDS)
-N_SLOT = len(SLOT_FIELDS)
-ACTION_FIELDS = ("x", "y", "rho")
+__all__ = ["SwarmTaskAllocationEnv", "decode_observation", "env", "observation_size", "parallel_env",
+           "raw_env", "state_size"]
 
 
-def observation_size(n_robots: int) -> int:
-    """Length of one robot's flat observation: 6 + 5 (n_robots - 1)."""
-    return N_OWN + N_SLOT * (n_robots - 1)
-
-
-def decode_observation(obs: np.ndarray, n_robots: int) -> dict[str, Any]:
+def decode_observation(obs: np.ndarray, n_robots: int, obs_slots: int | None = None) -> dict[str, Any]:
     """Split one robot's flat observation into named parts.
 
     Returns ``x`` (own genome), ``pi`` (own last Pi), ``y`` (+1 / -1), ``rho`` (floats),
-    ``acting`` (bool), ``n_neighbours`` (int, M), ``messages`` float64[n_robots - 1, 4] of
+    ``acting`` (bool), ``n_neighbours`` (int, M), ``messages`` float64[obs_slots, 4] of
     (x_m, Pi_m, y_m, rho_m) in inbox slot order (zero rows where not valid) and ``valid``
-    bool[n_robots - 1]. ``messages`` is a view into ``obs``.
+    bool[obs_slots] (``obs_slots`` defaults to n_robots - 1).
     """
     obs = np.asarray(obs, dtype=np.float64)
     n_robots = int(n_robots) if isinstance(n_robots, np.integer) else n_robots
     check_range("n_robots", n_robots, 1, integer=True)
-    size = observation_size(int(n_robots))
+    slots = int(n_robots) - 1 if obs_slots is None else int(obs_slots)
+    size = observation_size(int(n_robots), slots)
     if obs.shape != (size,):
         raise ValueError(f"an observation of {n_robots} robots has shape ({size},), got {obs.shape}")
-    slots = obs[N_OWN:].reshape(int(n_robots) - 1, N_SLOT)
+    rows = obs[N_OWN:].reshape(slots, N_SLOT)
     return {"x": float(obs[0]), "pi": float(obs[1]), "y": float(obs[2]), "rho": float(obs[3]),
             "acting": bool(obs[4] != 0.0), "n_neighbours": int(obs[5]),
-            "messages": slots[:, :4], "valid": slots[:, 4] != 0.0}
-
-
-@njit(cache=True)
-def fill_observations(x: np.ndarray, pi: np.ndarray, y: np.ndarray, rho: np.ndarray,
-                      fires: np.ndarray, count: np.ndarray, msgs: np.ndarray,
-                      n_slots: int, out: np.ndarray) -> None:
-    """Write every robot's observation row into ``out`` (float64[N, D]) from the engine views
-    of one environment (``msgs`` float64[N, C, 4]); slots >= M, or >= ``n_slots``, are zero.
-    A plain copy: no arithmetic touches the values."""
-    n = out.shape[0]
-    for i in range(n):
-        row = out[i]
-        row[0] = x[i]
-        row[1] = pi[i]
-        row[2] = y[i]
-        row[3] = rho[i]
-        row[4] = 1.0 if fires[i] else 0.0
-        m = count[i]
-        row[5] = m
-        for s in range(n - 1):
-            base = N_OWN + N_SLOT * s
-            if s < m and s < n_slots:
-                for f in range(4):
-                    row[base + f] = msgs[i, s, f]
-                row[base + 4] = 1.0
-            else:
-                for f in range(N_SLOT):
-                    row[base + f] = 0.0
+            "messages": rows[:, :4], "valid": rows[:, 4] != 0.0}
 
 
 class SwarmTaskAllocationEnv(ParallelEnv):
@@ -92,24 +61,36 @@ class SwarmTaskAllocationEnv(ParallelEnv):
 
     ==================  ===========================================================================
     Agents              ``robot_0`` .. ``robot_{N-1}``, all live until the episode is truncated
-    Action (per robot)  ``Box(float64, (3,))`` = [x, y, rho]: x in [0, 1] (new genome), y in [-1, 1]
-                        (message sign, >= 0 means +1), rho in [-rho_limit, rho_limit]. Applied only
-                        when the robot's loop fires this tick; others are read, validated, ignored.
-    Observation         ``Box(float64, (6 + 5 (N - 1),))``: [0] own genome x in [0, 1], [1] own last
-                        Pi (unbounded), [2] own y in {-1, +1}, [3] own rho (unbounded), [4] acting
-                        (1.0 if the loop fires this tick), [5] M = messages in the inbox in [0, N-1],
-                        then N - 1 slots (x_m, Pi_m, y_m, rho_m, valid) in inbox slot order; slots
-                        s >= M, and beyond the engine's inbox capacity, are all zero.
+    Action (per robot)  ``Box(dtype, (3,))``. ``action_mode="normalized"`` (default): [-1, 1]^3,
+                        x = (a_x + 1) / 2, y = sign(a_y) (>= 0 means +1), rho = a_rho rho_scale.
+                        ``"raw"``: [x, y, rho] with x in [0, 1], y in [-1, 1] (>= 0 means +1), rho
+                        in [-rho_limit, rho_limit]. Applied only when the robot's loop fires this
+                        tick; others are read, validated, ignored.
+    Observation         ``Box(dtype, (6 + 5 S,))``, S = ``obs_slots``: [0] own genome x in [0, 1], [1]
+                        own last Pi, [2] own y in {-1, +1}, [3] own rho, [4] acting (1.0 if the loop
+                        fires this tick), [5] M = messages in the inbox in [0, N-1], then S slots
+                        (x_m, Pi_m, y_m, rho_m, valid) in inbox slot order; slots s >= M, and
+                        beyond the engine's inbox capacity, are all zero.
                         :func:`decode_observation` splits it into named parts.
+    Bounds              finite for Gaussian-mixture scenarios (all built-in ones): Pi within the
+                        range of (1 - w) f + w g on [0, 1] +- 8.5 noise_std (the engine's normals
+                        never exceed 8.3 std), and 0; rho within +-rho_limit (raw) or +-rho_scale
+                        (normalized). Callable f or g: Pi unbounded. See :mod:`~.encoding`.
+    State               ``state()``: ``Box(dtype, (9 N,))``, robot-major; robot n's 9 entries are
+                        (x, Pi, y, rho, acting, pos_x / side, pos_y / side, cos heading, sin
+                        heading), same bounds as the observation's (positions in [0, 1]).
     Reward              Pi_n just measured for the robots whose loop fires in the new tick, 0.0 for
                         the others (Pi is the robot's own noisy fitness; SPEC section 2).
-    Termination         never; truncation for every robot after round(duration_s / dt_s) steps.
+    Termination         never; truncation for every robot after round(duration_s / dt_s) steps
+                        (= ``max_cycles`` when given).
     Infos               ``acting`` (bool), ``n_neighbours`` (int, M), ``n_in_range`` (int, robots in
                         range at the robot's last loop, itself included; 0 before its first loop).
     ==================  ===========================================================================
 
-    Values in observations and rewards are exact float64 copies of the engine's state, so a
-    policy driven through this env acts exactly as the same policy driven on the engine.
+    With ``dtype=np.float64, action_mode="raw"``, observations and rewards are exact float64
+    copies of the engine's state (bit for bit what the env gave before these options existed),
+    so a policy driven through this env acts exactly as the same policy driven on the engine.
+    float32 observations are those values rounded to float32; rewards are Python floats.
 
     Arguments (``None`` for a world field keeps the value of ``world``, whose defaults are the
     SPEC's):
@@ -121,20 +102,27 @@ class SwarmTaskAllocationEnv(ParallelEnv):
     ``comm_range_m``     0.5         communication range, metres (>= 0)
     ``noise_std``        None        measurement-noise std; None keeps the scenario's
     ``duration_s``       60.0        episode length, seconds (>= dt_s)
+    ``max_cycles``       None        episode length in steps (>= 1), instead of ``duration_s``
     ``dt_s``             0.01        physics tick, seconds, in (0, 1]
     ``control``          async       ``"async"`` (Exp loop lengths) or ``"sync"``
     ``control_period_s`` 0.1         loop period in sync mode, seconds (whole number of ticks)
     ``message_model``    inbox       ``"inbox"`` or ``"snapshot"`` (SPEC section 2)
     ``world``            None        a ``WorldConfig`` with every other world field
+    ``dtype``            np.float32  dtype of the observation, state and action spaces (or float64)
+    ``action_mode``      normalized  ``"normalized"`` or ``"raw"`` (see Action)
+    ``rho_scale``        5.0         rho of a normalized a_rho = 1, > 0 (sized from Algorithm 4)
+    ``rho_limit``        1e6         bound of the raw rho action, > 0
+    ``obs_slots``        N - 1       message slots per observation, in [0, N - 1]
     ``render_mode``      None        None, ``"human"`` or ``"rgb_array"``
     ``clip_actions``     False       clip out-of-space actions instead of raising
-    ``rho_limit``        1e6         bound of the rho action, > 0
     ``record_series``    False       keep L, G, F, xbar per tick in ``env.unwrapped.engine``
     ``record_genomes``   False       keep every genome per tick (``engine.state.traj``)
     ===================  ==========  ==============================================================
 
-    All randomness is the engine's per-environment stream seeded by ``reset(seed)``;
-    ``reset()`` without a seed draws one from OS entropy (kept in ``last_seed``).
+    Seeding follows Gymnasium: ``reset(seed=s)`` starts the same episode for ``s`` as ever (its
+    engine seed is ``s``, kept in ``last_seed``); each later ``reset()`` without a seed takes
+    the next seed of a stream derived from ``s``, so a sequence of episodes is reproducible;
+    ``reset()`` before any seed draws from OS entropy.
     """
 
     metadata: ClassVar[dict[str, Any]] = {
@@ -146,9 +134,11 @@ class SwarmTaskAllocationEnv(ParallelEnv):
                  duration_s: float | None = None, dt_s: float | None = None,
                  control: str | None = None, control_period_s: float | None = None,
                  message_model: str | None = None, render_mode: str | None = None,
-                 clip_actions: bool = False, rho_limit: float = 1e6,
+                 clip_actions: bool = False, rho_limit: float = C.DEFAULT_RHO_LIMIT,
                  world: WorldConfig | None = None, record_series: bool = False,
-                 record_genomes: bool = False) -> None:
+                 record_genomes: bool = False, *, dtype: Any = np.float32,
+                 action_mode: str = "normalized", rho_scale: float = C.DEFAULT_RHO_SCALE,
+                 max_cycles: int | None = None, obs_slots: int | None = None) -> None:
         if world is not None and not isinstance(world, WorldConfig):
             raise ValueError(f"world must be a WorldConfig or None, got {type(world).__name__}")
         if render_mode is not None and render_mode not in self.metadata["render_modes"]:
@@ -156,44 +146,37 @@ class SwarmTaskAllocationEnv(ParallelEnv):
             raise ValueError(f"render_mode must be None or one of {allowed}, got {render_mode!r}")
         if not isinstance(clip_actions, bool):
             raise ValueError(f"clip_actions must be True or False, got {clip_actions!r}")
-        check_range("rho_limit", rho_limit, 0, lo_open=True)
-        if noise_std is not None:
-            check_range("noise_std", noise_std, 0)
-        overrides = {"n_robots": n_robots, "comm_range_m": comm_range_m, "duration_s": duration_s,
-                     "dt_s": dt_s, "control": control, "control_period_s": control_period_s,
-                     "message_model": message_model}
-        base = world if world is not None else WorldConfig()
-        self.world = base.replace(**{k: v for k, v in overrides.items() if v is not None})
-        self.scenario = make_scenario(scenario, noise_std)
+        self.world = C.resolve_world(world, n_robots=n_robots, comm_range_m=comm_range_m,
+                                   duration_s=duration_s, dt_s=dt_s, control=control,
+                                   control_period_s=control_period_s, message_model=message_model,
+                                   max_cycles=max_cycles)
+        self.scenario = make_scenario(scenario, C.checked_noise(noise_std))
+        self.contract = C.Contract(self.world, self.scenario, w, dtype=dtype, action_mode=action_mode,
+                                 rho_scale=rho_scale, rho_limit=rho_limit, obs_slots=obs_slots)
         self.engine = SwarmEngine(self.world, self.scenario, w, n_envs=1,
                                   record_series=record_series or render_mode is not None,
                                   record_genomes=record_genomes)
         self.render_mode = render_mode
         self.clip_actions = clip_actions
-        self.rho_limit = float(rho_limit)
+        self.rho_limit = self.contract.rho_limit
+        self.dtype = self.contract.dtype
+        self.action_mode = self.contract.action_mode
         self.last_seed: int | None = None
+        self._seeds = C.EpisodeSeeds()
 
         N = self.world.n_robots
         self.possible_agents = [f"robot_{i}" for i in range(N)]
         self.agents = self.possible_agents[:]
         self._agent_set = frozenset(self.possible_agents)
-        self._observation_spaces = {a: self._make_observation_space(N) for a in self.possible_agents}
-        self._act_low = np.array([0.0, -1.0, -self.rho_limit])
-        self._act_high = np.array([1.0, 1.0, self.rho_limit])
-        self._action_spaces = {a: spaces.Box(self._act_low, self._act_high, dtype=np.float64)
-                               for a in self.possible_agents}
+        self._observation_spaces = {a: self.contract.observation_space() for a in self.possible_agents}
+        self._action_spaces = {a: self.contract.action_space() for a in self.possible_agents}
+        self.state_space = self.contract.state_space()
+        self._act_low, self._act_high = self.contract.action_low, self.contract.action_high
 
-        self._obs_buf = np.zeros((N, observation_size(N)))  # filled in place every tick
-        self._n_slots = min(self.world.resolved_inbox_capacity, N - 1)
+        self._obs_buf = np.zeros((1, N, self.contract.obs_size), dtype=self.dtype)  # filled in place
+        self._fires = np.zeros((1, N), dtype=np.bool_)
         self._started = False
         self._renderer: Any = None
-
-    @staticmethod
-    def _make_observation_space(N: int) -> spaces.Box:
-        inf = np.inf
-        low = np.array([0.0, -inf, -1.0, -inf, 0.0, 0.0] + [0.0, -inf, -1.0, -inf, 0.0] * (N - 1))
-        high = np.array([1.0, inf, 1.0, inf, 1.0, N - 1.0] + [1.0, inf, 1.0, inf, 1.0] * (N - 1))
-        return spaces.Box(low, high, dtype=np.float64)
 
     def observation_space(self, agent: str) -> spaces.Box:
         """The (cached) observation space of ``agent``."""
@@ -203,22 +186,25 @@ class SwarmTaskAllocationEnv(ParallelEnv):
         """The (cached) action space of ``agent``."""
         return self._action_spaces[agent]
 
+    def state(self) -> np.ndarray:
+        """The global state (layout in the class docstring), a fresh ``dtype`` array."""
+        if not self._started:
+            raise RuntimeError("call reset() before state()")
+        out = np.empty((1, self.contract.state_size), dtype=self.dtype)
+        return E.encode_state(self.engine, self._fires, out)[0]
+
     # ------------------------------------------------------------------ episode
     def reset(self, seed: int | None = None,
               options: dict[str, Any] | None = None) -> tuple[dict[str, np.ndarray], dict[str, dict]]:
         """Start an episode (``options`` is accepted and ignored); return observations and infos
-        of tick 0. ``seed`` is a non-negative integer; None draws one from OS entropy."""
-        if seed is None:
-            seed = int(np.random.SeedSequence().entropy % 2**63)
-        elif isinstance(seed, np.integer):
-            seed = int(seed)
-        check_range("seed", seed, 0, integer=True)
-        self.last_seed = int(seed)
+        of tick 0. ``seed`` is a non-negative integer; None continues the seed stream (see the
+        class docstring)."""
+        self.last_seed = self._seeds.next(seed)
         self.engine.reset([self.last_seed])
-        fires = self.engine.begin_tick()[0]
+        self._fires[:] = self.engine.begin_tick()
         self.agents = self.possible_agents[:]
         self._started = True
-        return self._observations(fires), self._infos(fires)
+        return self._observations(), self._infos()
 
     def step(self, actions: dict[str, Any]) -> tuple[dict[str, np.ndarray], dict[str, float],
                                                    dict[str, bool], dict[str, bool], dict[str, dict]]:
@@ -228,36 +214,30 @@ class SwarmTaskAllocationEnv(ParallelEnv):
         if not self.agents:
             raise RuntimeError("step() called after the episode ended (every robot is truncated); "
                                "call reset() to start a new episode")
-        At = self._parse_actions(actions).T.copy()  # float64[3, N], each row contiguous
-        fires = self._advance(At)
+        At = self.contract.to_raw(self._parse_actions(actions)).T.copy()  # float64[3, N]
+        self.engine.end_tick(At[0:1], At[1:2], At[2:3])
         agents = self.agents
-        if fires is None:
-            fires = np.zeros(len(agents), dtype=np.bool_)
-            obs = self._observations(fires)
-            infos = self._infos(fires)
+        if self.engine.done:
+            self._fires[:] = False
+            obs, infos = self._observations(), self._infos()
             rewards = dict.fromkeys(agents, 0.0)
             terminations = dict.fromkeys(agents, False)
             truncations = dict.fromkeys(agents, True)
             self.agents = []
             return obs, rewards, terminations, truncations, infos
-        rewards = dict(zip(agents, np.where(fires, self.engine.pi[0], 0.0).tolist(), strict=True))
-        return (self._observations(fires), rewards, dict.fromkeys(agents, False),
-                dict.fromkeys(agents, False), self._infos(fires))
-
-    def _advance(self, At: np.ndarray) -> np.ndarray | None:
-        """end_tick with the float64[3, N] actions, then begin_tick unless the episode is over;
-        returns the new bool[N] firing mask, or None at the end (a batch of one runs the
-        engine's serial kernels)."""
-        self.engine.end_tick(At[0:1], At[1:2], At[2:3])
-        return None if self.engine.done else self.engine.begin_tick()[0]
+        fires = self._fires
+        fires[:] = self.engine.begin_tick()
+        rewards = dict(zip(agents, np.where(fires[0], self.engine.pi[0], 0.0).tolist(), strict=True))
+        return (self._observations(), rewards, dict.fromkeys(agents, False),
+                dict.fromkeys(agents, False), self._infos())
 
     # ------------------------------------------------------------------ translation
     def _parse_actions(self, actions: dict[str, Any]) -> np.ndarray:
-        """float64[N, 3] of validated (or clipped) actions in agent order."""
+        """float64[N, 3] of validated (or clipped) in-space actions in agent order."""
         agents = self.possible_agents
         if not isinstance(actions, dict):
-            raise ValueError(f"actions must be a dict from agent name to [x, y, rho], got "
-                             f"{type(actions).__name__}")
+            raise ValueError(f"actions must be a dict from agent name to a 3-vector "
+                             f"({self.action_mode} [x, y, rho]), got {type(actions).__name__}")
         if actions.keys() != self._agent_set:
             missing = [a for a in agents if a not in actions]
             if missing:
@@ -282,8 +262,8 @@ class SwarmTaskAllocationEnv(ParallelEnv):
                 i, j = (int(v) for v in np.argwhere(~ok)[0])
                 raise ValueError(
                     f"action of {agents[i]} has {ACTION_FIELDS[j]} = {float(A[i, j])!r} outside "
-                    f"[{self._act_low[j]:g}, {self._act_high[j]:g}] (action [x, y, rho]); "
-                    "pass clip_actions=True to clip actions into the space")
+                    f"[{self._act_low[j]:g}, {self._act_high[j]:g}] ({self.action_mode} action "
+                    "[x, y, rho]); pass clip_actions=True to clip actions into the space")
             np.clip(A, self._act_low, self._act_high, out=A)
         return A
 
@@ -297,16 +277,14 @@ class SwarmTaskAllocationEnv(ParallelEnv):
                 raise ValueError(f"action of {a} must have shape (3,) [x, y, rho], got shape {v.shape}")
         raise ValueError("actions must each have shape (3,) [x, y, rho]")
 
-    def _observations(self, fires: np.ndarray) -> dict[str, np.ndarray]:
-        """Fill the float64[N, D] buffer from the engine, hand out rows of one fresh copy."""
-        e = self.engine
-        fill_observations(e.genomes[0], e.pi[0], e.msg_y[0], e.msg_rho[0], fires,
-                          e.inbox_count[0], e.inbox_messages[0], self._n_slots, self._obs_buf)
-        return dict(zip(self.agents, self._obs_buf.copy(), strict=True))
+    def _observations(self) -> dict[str, np.ndarray]:
+        """Fill the [1, N, D] buffer from the engine, hand out rows of one fresh copy."""
+        E.encode_observations(self.engine, self._fires, self.contract.n_slots, self._obs_buf)
+        return dict(zip(self.agents, self._obs_buf[0].copy(), strict=True))
 
-    def _infos(self, fires: np.ndarray) -> dict[str, dict[str, Any]]:
+    def _infos(self) -> dict[str, dict[str, Any]]:
         e = self.engine
-        rows = zip(self.possible_agents, fires.tolist(), e.inbox_count[0].tolist(),
+        rows = zip(self.possible_agents, self._fires[0].tolist(), e.inbox_count[0].tolist(),
                    e.n_in_range[0].astype(np.int64).tolist(), strict=True)
         return {a: {"acting": f, "n_neighbours": m, "n_in_range": r} for a, f, m, r in rows}
 

@@ -15,7 +15,7 @@ import pytest
 
 from swarm_ta_env import swarm_task_allocation_v0 as stav0
 
-TODAY: dict = {}  # keyword arguments that select the pre-issue-10 behaviour
+TODAY = {"dtype": np.float64, "action_mode": "raw"}  # selects the pre-issue-10 behaviour
 
 GOLDEN = {
     "async": ({"scenario": "scenario1"},

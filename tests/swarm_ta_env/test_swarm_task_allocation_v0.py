@@ -14,10 +14,13 @@ from swarm_ta_env import swarm_task_allocation_v0 as stav0
 from swarm_ta_env.envs.swarm_task_allocation import observation_size
 
 SMALL = {"n_robots": 8, "duration_s": 0.5}
+# the pre-issue-10 spaces and actions: exact float64 copies, raw [x, y, rho] (these tests check
+# the engine semantics; the float32 / normalized defaults are tested in test_..._contract.py)
+RAW64 = {"dtype": np.float64, "action_mode": "raw"}
 
 
 def make(**kwargs):
-    return stav0.parallel_env(**{**SMALL, **kwargs})
+    return stav0.parallel_env(**{**SMALL, **RAW64, **kwargs})
 
 
 def random_actions(env, rng):
@@ -41,10 +44,7 @@ def test_aec_api_test_passes():
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always")
         api_test(stav0.env(n_robots=5, duration_s=0.2), num_cycles=50)
-    # the only complaints allowed are the deliberate unbounded Pi / rho entries
-    assert {str(w.message) for w in caught} <= {
-        "Agent's minimum observation space value is -infinity. This is probably too low.",
-        "Agent's maximum observation space value is infinity. This is probably too high"}
+    assert [str(w.message) for w in caught] == []  # finite bounds: no complaint left
 
 
 def test_parallel_seed_test_passes():
@@ -59,9 +59,12 @@ def test_metadata_agents_and_cached_spaces():
     obs_space, act_space = env.observation_space("robot_2"), env.action_space("robot_2")
     assert obs_space is env.observation_space("robot_2") and act_space is env.action_space("robot_2")
     assert obs_space.shape == (6 + 5 * 4,) and obs_space.dtype == np.float64
-    assert obs_space.low[:6].tolist() == [0, -math.inf, -1, -math.inf, 0, 0]
-    assert obs_space.high[:6].tolist() == [1, math.inf, 1, math.inf, 1, 4]
-    assert obs_space.low[6:11].tolist() == [0, -math.inf, -1, -math.inf, 0]
+    # scenario1, w = 0.5, no noise: Pi = (f + g) / 2 with f, g in (0, 1] -> [0, 1] (+ padding)
+    assert obs_space.low[[0, 2, 3, 4, 5]].tolist() == [0, -1, -7, 0, 0]
+    assert obs_space.high[[0, 2, 3, 4, 5]].tolist() == [1, 1, 7, 1, 4]
+    assert obs_space.low[1] == pytest.approx(0.0, abs=1e-3) and obs_space.low[1] <= 0.0
+    assert obs_space.high[1] == pytest.approx(1.0, abs=1e-3) and obs_space.high[1] >= 1.0
+    assert obs_space.low[6:11].tolist() == obs_space.low[[0, 1, 2, 3, 4]].tolist()
     assert act_space.shape == (3,) and act_space.dtype == np.float64
     assert act_space.low.tolist() == [0, -1, -7] and act_space.high.tolist() == [1, 1, 7]
 
@@ -135,7 +138,7 @@ def from_engine(e):
 ])
 def test_env_reproduces_the_engine_driven_directly(kwargs):
     n = 10
-    env = stav0.parallel_env(n_robots=n, duration_s=1.0, **kwargs)
+    env = stav0.parallel_env(n_robots=n, duration_s=1.0, **RAW64, **kwargs)
     engine = SwarmEngine(env.world, kwargs["scenario"], 0.5)
     obs, _ = env.reset(seed=42)
     engine.reset([42])
@@ -165,7 +168,7 @@ def test_env_reproduces_the_engine_driven_directly(kwargs):
 def test_observation_slots_mirror_the_inbox_and_capacity():
     n, C = 9, 3
     env = stav0.parallel_env(n_robots=n, duration_s=1.0, comm_range_m=3.0,
-                             world=WorldConfig(inbox_capacity=C))
+                             world=WorldConfig(inbox_capacity=C), **RAW64)
     obs, _ = env.reset(seed=1)
     rng = np.random.default_rng(0)
     seen_full = False
