@@ -1,0 +1,202 @@
+"""Tests of the native TorchRL env (swarm_ta_env/torchrl.py) and of TorchRL's PettingZooWrapper
+on swarm_task_allocation_v0."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+torch = pytest.importorskip("torch")
+pytest.importorskip("torchrl")
+
+from tensordict import TensorDict  # noqa: E402
+from torchrl.collectors import SyncDataCollector  # noqa: E402
+from torchrl.envs import FrameSkipTransform, TransformedEnv  # noqa: E402
+from torchrl.envs.libs.pettingzoo import PettingZooWrapper  # noqa: E402
+from torchrl.envs.utils import check_env_specs  # noqa: E402
+
+from swarm_ta_env import swarm_task_allocation_v0 as stav0  # noqa: E402
+from swarm_ta_env.torchrl import make_env  # noqa: E402
+
+pytestmark = pytest.mark.usefixtures("one_numba_thread")
+SMALL = {"n_robots": 5, "duration_s": 0.2}
+RAW64 = {"dtype": np.float64, "action_mode": "raw"}
+
+
+# ---------------------------------------------------------------- specs
+@pytest.mark.parametrize("kwargs", [{}, RAW64, {"control": "sync", "ticks_per_step": 10,
+                                                "scenario": "scenario2_noisy", "obs_slots": 2}])
+def test_check_env_specs_passes_on_the_native_env(kwargs):
+    env = make_env(3, **{**SMALL, **kwargs}, seed=0)
+    check_env_specs(env)
+    td = env.rollout(25, break_when_any_done=False)  # crosses auto-resets
+    keys = list(env.observation_spec.keys(True, True))
+    for t in range(25):  # observations and states always inside their (finite) space
+        assert env.observation_spec.is_in(td[:, t].select(*keys))
+        assert env.observation_spec.is_in(td["next"][:, t].select(*keys))
+
+
+def test_layout_imitates_vmas():
+    env = make_env(4, n_robots=6, duration_s=0.1)
+    N, D = 6, 6 + 5 * 5
+    assert env.batch_size == torch.Size([4]) and env.group_map == {"robots": [f"robot_{i}" for i in range(6)]}
+    assert env.n_agents == 6 and env.agent_names == env.group_map["robots"]
+    assert env.action_key == ("robots", "action") and env.reward_key == ("robots", "reward")
+    assert env.full_observation_spec["robots", "observation"].shape == (4, N, D)
+    assert env.full_observation_spec["state"].shape == (4, 9 * N)
+    assert env.full_action_spec["robots", "action"].shape == (4, N, 3)
+    assert env.full_reward_spec["robots", "reward"].shape == (4, N, 1)
+    assert set(env.full_done_spec.keys()) == {"done", "terminated", "truncated"}
+    assert all(env.full_done_spec[k].shape == (4, 1) for k in ("done", "terminated", "truncated"))
+    assert env.full_observation_spec["robots", "observation"].dtype == torch.float32
+    assert env.full_action_spec["robots", "action"].space.low.min() == -1.0
+    assert make_env(2, group="agents", **SMALL).action_key == ("agents", "action")
+
+
+def test_pettingzoo_wrapper_with_state_passes_check_env_specs():
+    env = PettingZooWrapper(env=stav0.parallel_env(**SMALL), return_state=True,
+                            categorical_actions=False, seed=0)
+    check_env_specs(env)
+    td = env.rollout(5)
+    assert td["state"].shape == (5, 9 * 5) and td["state"].dtype == torch.float32
+
+
+# ---------------------------------------------------------------- equality with PettingZoo
+def pz_frame(envs, results):
+    agents = envs[0].possible_agents
+    obs = np.stack([np.stack([r[0][a] for a in agents]) for r in results])
+    return obs, np.stack([e.state() for e in envs])
+
+
+@pytest.mark.parametrize("kwargs", [{"scenario": "scenario2_noisy"},
+                                    {"scenario": "scenario1", "message_model": "snapshot",
+                                     "control": "sync", "comm_range_m": 1.0}])
+def test_native_env_equals_pettingzoo_env_on_same_seeds_and_actions(kwargs):
+    B, N = 3, 6
+    kw = {"n_robots": N, "duration_s": 0.15, **RAW64, **kwargs}
+    native = make_env(B, seed=40, **kw)
+    zoo = [stav0.parallel_env(**kw) for _ in range(B)]
+    rng = np.random.default_rng(1)
+    for ep in range(3):  # the first episode seeded, then two auto-reset ones from the streams
+        td = native.reset()
+        obs, state = pz_frame(zoo, [z.reset(seed=40 + b if ep == 0 else None) for b, z in enumerate(zoo)])
+        assert native.last_seeds == [z.last_seed for z in zoo]
+        assert np.array_equal(td["robots", "observation"].numpy(), obs)
+        assert np.array_equal(td["state"].numpy(), state)
+        while True:
+            A = rng.uniform([0.0, -1.0, -3.0], [1.0, 1.0, 3.0], size=(B, N, 3))
+            td["robots", "action"] = torch.from_numpy(A)
+            nxt = native.step(td)["next"]
+            res = [z.step(dict(zip(z.possible_agents, A[b], strict=True))) for b, z in enumerate(zoo)]
+            obs, state = pz_frame(zoo, res)
+            rew = np.stack([[r[1][a] for a in zoo[0].possible_agents] for r in res])
+            assert np.array_equal(nxt["robots", "observation"].numpy(), obs)
+            assert np.array_equal(nxt["robots", "reward"].numpy()[..., 0], rew)
+            assert np.array_equal(nxt["state"].numpy(), state)
+            done = bool(nxt["done"].all())
+            assert done == (not zoo[0].agents) and bool(nxt["done"].any()) == done
+            assert np.array_equal(nxt["truncated"].numpy(), nxt["done"].numpy())
+            assert not nxt["terminated"].any()
+            if done:
+                break
+            td = nxt
+
+
+def test_normalized_native_actions_map_like_the_pettingzoo_env():
+    kw = {"n_robots": 4, "duration_s": 0.1, "control": "sync", "rho_scale": 3.0}
+    native = make_env(1, seed=2, dtype=np.float64, **kw)
+    zoo = stav0.parallel_env(dtype=np.float64, **kw)
+    td = native.reset()
+    zoo.reset(seed=2)
+    A = np.array([[-1.0, -1.0, -1.0], [1.0, 1.0, 1.0], [0.0, 0.0, 0.0], [0.5, -0.25, -0.5]])
+    td["robots", "action"] = torch.from_numpy(A[None])
+    nxt = native.step(td)["next"]
+    obs, *_ = zoo.step(dict(zip(zoo.possible_agents, A, strict=True)))
+    got = nxt["robots", "observation"].numpy()[0][:, [0, 2, 3]]
+    assert got.tolist() == [[0.0, -1.0, -3.0], [1.0, 1.0, 3.0], [0.5, 1.0, 0.0], [0.75, -1.0, -1.5]]
+    assert np.array_equal(got, np.stack([obs[a][[0, 2, 3]] for a in zoo.possible_agents]))
+
+
+def test_out_of_space_native_actions_are_clipped():
+    kw = {"n_robots": 3, "duration_s": 0.1, "control": "sync"}
+    native = make_env(1, seed=0, **kw)
+    td = native.reset()
+    td["robots", "action"] = torch.tensor([[[3.0, 0.2, -9.0], [-3.0, -0.2, 9.0], [0.0, 0.0, 0.0]]])
+    obs = native.step(td)["next", "robots", "observation"][0]
+    assert obs[:, [0, 2, 3]].tolist() == [[1.0, 1.0, -5.0], [0.0, -1.0, 5.0], [0.5, 1.0, 0.0]]
+
+
+# ---------------------------------------------------------------- seeding across auto-resets
+def rollout_bytes(seed, steps=45, **kw):
+    env = make_env(2, seed=seed, **{**SMALL, "scenario": "scenario1_noisy", **kw})
+    torch.manual_seed(7)  # the random actions of rollout() come from torch's generator
+    td = env.rollout(steps, break_when_any_done=False)
+    return td, env
+
+
+def test_set_seed_then_rollout_across_auto_resets_is_reproducible():
+    a, _ = rollout_bytes(3)
+    b, _ = rollout_bytes(3)
+    assert torch.equal(a["robots", "observation"], b["robots", "observation"])
+    assert torch.equal(a["next", "robots", "reward"], b["next", "robots", "reward"])
+    done = a["next", "done"][0, :, 0]
+    assert int(done.sum()) == 2  # 20-tick episodes, 45 steps: two auto-resets
+    starts = [0, *(torch.nonzero(done)[:, 0] + 1).tolist()]
+    first_obs = [a["robots", "observation"][0, t].numpy().tobytes() for t in starts]
+    assert len(set(first_obs)) == 3  # consecutive episodes differ
+    c, _ = rollout_bytes(4)
+    assert not torch.equal(a["robots", "observation"][:, 0], c["robots", "observation"][:, 0])
+
+
+def test_same_seeds_through_sync_data_collector():
+    def collect():
+        env = make_env(2, seed=11, **{**SMALL, "scenario": "scenario2_noisy"})
+        torch.manual_seed(0)
+        col = SyncDataCollector(env, None, frames_per_batch=2 * 30, total_frames=2 * 90)
+        out = torch.cat([b["robots", "observation"].clone() for b in col], dim=1)
+        col.shutdown()
+        return out
+    a, b = collect(), collect()
+    assert a.shape[:2] == (2, 90) and torch.equal(a, b)
+    # episode starts at steps 0, 20, 40, ...: the collector auto-reset continued the streams
+    assert len({a[0, t].numpy().tobytes() for t in (0, 20, 40, 60, 80)}) == 5
+
+
+# ---------------------------------------------------------------- resets, ticks_per_step
+def test_reset_masks():
+    env = make_env(3, seed=5, **SMALL)
+    first = env.reset()["robots", "observation"]
+    env.set_seed(5)
+    again = env.reset(TensorDict({"_reset": torch.ones(3, 1, dtype=torch.bool)}, batch_size=[3]))
+    assert torch.equal(first, again["robots", "observation"])
+    with pytest.raises(NotImplementedError, match=r"partial reset of environments \[1\] out of 3.*"
+                                                   r"per-environment reset"):
+        env.reset(TensorDict({"_reset": torch.tensor([[False], [True], [False]])}, batch_size=[3]))
+
+
+def test_ticks_per_step_equals_frame_skip_and_gives_one_decision_per_sync_loop():
+    kw = {"n_robots": 5, "duration_s": 0.5, "control": "sync", "scenario": "scenario1_noisy", **RAW64}
+    fast = make_env(2, seed=9, ticks_per_step=10, **kw)
+    skip = TransformedEnv(make_env(2, seed=9, **kw), FrameSkipTransform(10))
+    torch.manual_seed(1)
+    a = fast.rollout(5, break_when_any_done=False)
+    torch.manual_seed(1)
+    b = skip.rollout(5, break_when_any_done=False)
+    for key in (("next", "robots", "observation"), ("next", "robots", "reward"), ("next", "state"),
+                ("next", "done")):
+        assert torch.equal(a[key], b[key]), key
+    assert a["robots", "observation"][..., 4].eq(1.0).all()  # every robot acts at every step
+    assert a["next", "done"][:, -1].all() and not a["next", "done"][:, :-1].any()  # 50 ticks = 5 steps
+
+
+@pytest.mark.parametrize(("kwargs", "pattern"), [
+    ({"num_envs": 0}, r"num_envs must be an integer in \[1, inf\), got 0"),
+    ({"ticks_per_step": 0}, r"ticks_per_step must be an integer in \[1, inf\), got 0"),
+    ({"arena_size": 2.0}, "unknown world field 'arena_size'"),
+    ({"group": ""}, "group must be a non-empty string"),
+    ({"action_mode": "x"}, "action_mode must be one of 'normalized', 'raw', got 'x'"),
+])
+def test_bad_native_arguments_raise(kwargs, pattern):
+    args = {"num_envs": 2, **SMALL, **kwargs}
+    with pytest.raises(ValueError, match=pattern):
+        make_env(**args)
