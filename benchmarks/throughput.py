@@ -277,7 +277,7 @@ def measure_pettingzoo(n_robots: int = 20, *, actions: str = "static", seconds: 
         return _result(name, what, path="pettingzoo", B=1, N=n_robots, rate=0.0,
                        unit="agent-steps/s", wall_s=0.0, cpu_s=0.0, target=None,
                        available=False, reason=f"{type(exc).__name__}: {exc}")
-    env = zoo.parallel_env(n_robots=n_robots)
+    env = zoo.parallel_env(n_robots=n_robots, dtype=np.float64, action_mode="raw")  # [x, y, rho] as sent
     agents = list(env.possible_agents)
     rng = np.random.default_rng(0)
 
