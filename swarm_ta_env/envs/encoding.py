@@ -27,8 +27,10 @@ f and g are :class:`~swarm_ta_env.scenarios.GaussianMixture` (every built-in sce
 in [(1 - w) f_lo + w g_lo - 8.5 sigma, (1 - w) f_hi + w g_hi + 8.5 sigma], widened to include 0
 (the value before a robot's first loop), with f_lo .. f_hi the exact range of f on [0, 1] (a
 dense grid plus the mixture's Lipschitz bound). The 8.5 sigma noise bound is not a
-probabilistic choice: the engine draws its normals as Phi^-1(u) with u = (k + 1/2) 2^-53, so
-|noise| <= 8.30 sigma always (SPEC section 2). For callable f or g the Pi bounds are infinite.
+probabilistic choice: the engine draws its normals as Phi^-1(u) with u = (k + 1/2) 2^-53
+(:func:`swarm_ta_env.rng.uniform_open`), so every finite draw lies in [-8.30, 8.13] sigma. (One
+word in 2^53, k = 2^53 - 1, rounds to u = 1.0 and gives +inf: an engine matter, outside any
+bound.) For callable f or g the Pi bounds are infinite.
 rho lies in [-rho_bound, rho_bound], the bound of the rho action (raw: ``rho_limit``,
 normalized: ``rho_scale``).
 """
@@ -48,7 +50,7 @@ STATE_FIELDS = ("x", "pi", "y", "rho", "acting", "pos_x", "pos_y", "cos_heading"
 N_OWN = len(OWN_FIELDS)
 N_SLOT = len(SLOT_FIELDS)
 N_STATE = len(STATE_FIELDS)
-NOISE_BOUND_SIGMAS = 8.5  # the engine's normals never exceed 8.30 sigma (see the module docstring)
+NOISE_BOUND_SIGMAS = 8.5  # finite engine normals lie in [-8.30, 8.13] sigma (module docstring)
 _GRID = 4097
 
 
