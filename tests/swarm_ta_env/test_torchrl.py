@@ -61,6 +61,21 @@ def test_pettingzoo_wrapper_with_state_passes_check_env_specs():
     assert td["state"].shape == (5, 9 * 5) and td["state"].dtype == torch.float32
 
 
+
+def test_pettingzoo_wrapper_set_seed_then_rollout_across_auto_resets_is_reproducible():
+    def run():
+        env = PettingZooWrapper(env=stav0.parallel_env(n_robots=4, duration_s=0.05),
+                                return_state=True, categorical_actions=False)
+        env.set_seed(3)
+        torch.manual_seed(0)
+        return env.rollout(12, break_when_any_done=False)  # 5-step episodes: two auto-resets
+    a, b = run(), run()
+    assert a["next", "done"][:, 0].tolist() == [t in (4, 9) for t in range(12)]
+    for key in (("robot", "observation"), "state", ("next", "robot", "reward")):
+        assert torch.equal(a[key], b[key]), key
+    starts = {a["robot", "observation"][t].numpy().tobytes() for t in (0, 5, 10)}
+    assert len(starts) == 3  # the unseeded auto-resets continued the stream: new episodes
+
 # ---------------------------------------------------------------- equality with PettingZoo
 def pz_frame(envs, results):
     agents = envs[0].possible_agents
