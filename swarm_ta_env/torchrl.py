@@ -28,8 +28,10 @@ A step is ``ticks_per_step`` physics ticks (default 1, like the PettingZoo env):
 held for those ticks (applied by whichever robots fire at any of them), rewards are summed, and
 only the last tick is encoded. In ``control="sync"`` mode ``ticks_per_step =
 world.control_period_ticks`` (10 at the defaults) gives exactly one decision per control loop,
-every robot acting at every step; it is faster than TorchRL's ``FrameSkipTransform`` (which
-encodes every tick; ``benchmarks/bench_marl.py`` measures both).
+every robot acting at every step. It gives the same data as TorchRL's ``FrameSkipTransform(10)``
+(tested) about 2.5x faster, since only the last tick is encoded (4.7e5 vs 1.7-1.9e5
+robot-decisions/s at 256 envs x 20 robots, ``benchmarks/bench_marl.py``); FrameSkip also steps
+past the episode's end when the episode's ticks are not a multiple of its skip.
 
 Seeding (Gymnasium-like): ``set_seed(s)`` makes env b's next episode the PettingZoo env's
 ``reset(seed=s + b)`` episode, and every auto-reset after it continues env b's seed stream
