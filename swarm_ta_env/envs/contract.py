@@ -36,6 +36,7 @@ ACTION_FIELDS = ("x", "y", "rho")
 DEFAULT_RHO_SCALE = 5.0
 DEFAULT_RHO_LIMIT = 1e6
 DTYPES = (np.float32, np.float64)
+_NORMALIZED_OFFSET = np.array([0.5, 0.0, 0.0])
 _STREAM_KEY = 0x5EED_E915  # mixes the episode-seed stream apart from the engine's own streams
 
 
@@ -64,10 +65,9 @@ def actions_to_raw(A: np.ndarray, action_mode: str, rho_scale: float) -> np.ndar
     A = np.asarray(A, dtype=np.float64)
     if action_mode == "raw":
         return A
-    out = np.empty_like(A)
-    out[..., 0] = (A[..., 0] + 1.0) / 2.0
-    out[..., 1] = A[..., 1]
-    out[..., 2] = A[..., 2] * rho_scale
+    # a / 2 + 1 / 2 rounds exactly like (a + 1) / 2 (halving is exact); y: a * 1 + 0 = a
+    out = A * np.array([0.5, 1.0, float(rho_scale)])
+    out += _NORMALIZED_OFFSET
     return out
 
 

@@ -132,12 +132,13 @@ def encode_state_batch(x, pi, y, rho, fires, pos, heading, side, out):
 def encode_observations(engine, fires: np.ndarray, n_slots: int, out: np.ndarray) -> np.ndarray:
     """Fill ``out`` [B, N, D] with every robot's observation; ``fires`` bool[B, N] is the acting
     mask (all False after the last tick). A batch of one runs the serial kernel."""
-    args = (engine.genomes, engine.pi, engine.msg_y, engine.msg_rho, fires, engine.inbox_count,
-            engine.inbox_messages)
+    e = engine
     if out.shape[0] == 1:
-        encode_observations_env(*(a[0] for a in args), n_slots, out[0])
+        encode_observations_env(e.genomes[0], e.pi[0], e.msg_y[0], e.msg_rho[0], fires[0],
+                                e.inbox_count[0], e.inbox_messages[0], n_slots, out[0])
     else:
-        encode_observations_batch(*args, n_slots, out)
+        encode_observations_batch(e.genomes, e.pi, e.msg_y, e.msg_rho, fires, e.inbox_count,
+                                  e.inbox_messages, n_slots, out)
     return out
 
 

@@ -149,6 +149,10 @@ def test_normalized_actions_map_onto_raw_as_documented():
     assert R.dtype == np.float64
     assert R.tolist() == [[0.0, -1.0, -4.0], [1.0, 1.0, 4.0], [0.5, 0.0, 0.0], [0.75, -0.25, -2.0]]
     assert actions_to_raw(A, "raw", 4.0).tolist() == A.astype(np.float64).tolist()
+    B = np.random.default_rng(0).uniform(-1.0, 1.0, size=(10000, 3))  # float64 inputs too
+    R = actions_to_raw(B, "normalized", 3.7)
+    assert np.array_equal(R[:, 0], (B[:, 0] + 1.0) / 2.0) and np.array_equal(R[:, 1], B[:, 1])
+    assert np.array_equal(R[:, 2], B[:, 2] * 3.7)
 
 
 def test_normalized_env_applies_the_mapped_actions():
