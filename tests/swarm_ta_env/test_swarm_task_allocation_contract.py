@@ -9,7 +9,7 @@ import warnings
 
 import numpy as np
 import pytest
-from pettingzoo.test import max_cycles_test, parallel_api_test, state_test
+from pettingzoo.test import api_test, max_cycles_test, parallel_api_test, parallel_seed_test, state_test
 
 from swarm_ta_env import swarm_task_allocation_v0 as stav0
 from swarm_ta_env.envs.contract import EpisodeSeeds, actions_to_raw
@@ -56,10 +56,12 @@ def test_max_cycles_test_passes_and_max_cycles_sets_the_episode_length():
         stav0.parallel_env(max_cycles=0)
 
 
-def test_default_spaces_pass_parallel_api_test():
+def test_default_spaces_pass_the_api_and_seed_tests_without_warnings():
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always")
         parallel_api_test(make(scenario="scenario2_noisy"), num_cycles=40)
+        api_test(stav0.env(**SMALL, scenario="scenario2_noisy"), num_cycles=30)
+        parallel_seed_test(lambda: make(scenario="scenario2_noisy"), num_cycles=40)
     assert [str(w.message) for w in caught] == []
 
 
