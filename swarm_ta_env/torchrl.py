@@ -174,6 +174,9 @@ class SwarmTorchRLEnv(EnvBase):
             self.last_seeds[b] = s
 
     def _step(self, tensordict: TensorDictBase) -> TensorDictBase:
+        if self.engine.done or not self.engine.seeds:
+            raise RuntimeError("step() needs a running episode: call reset() first (every env's "
+                               "episode ended at the last step, or none was started)")
         a = tensordict.get((self.group, "action")).detach()
         A = a.cpu().numpy() if a.device.type != "cpu" else a.numpy()
         A = np.clip(A, self._act_low, self._act_high)

@@ -95,29 +95,29 @@ class SwarmTaskAllocationEnv(ParallelEnv):
     Arguments (``None`` for a world field keeps the value of ``world``, whose defaults are the
     SPEC's):
 
-    ===================  ==========  ==============================================================
-    ``n_robots``         20          robots N (>= 1)
-    ``scenario``         scenario1   a built-in name (``scenario_names()``) or a ``Scenario``
-    ``w``                0.5         weight of the global objective, in [0, 1]
-    ``comm_range_m``     0.5         communication range, metres (>= 0)
-    ``noise_std``        None        measurement-noise std; None keeps the scenario's
-    ``duration_s``       60.0        episode length, seconds (>= dt_s)
-    ``max_cycles``       None        episode length in steps (>= 1), instead of ``duration_s``
-    ``dt_s``             0.01        physics tick, seconds, in (0, 1]
-    ``control``          async       ``"async"`` (Exp loop lengths) or ``"sync"``
-    ``control_period_s`` 0.1         loop period in sync mode, seconds (whole number of ticks)
-    ``message_model``    inbox       ``"inbox"`` or ``"snapshot"`` (SPEC section 2)
-    ``world``            None        a ``WorldConfig`` with every other world field
-    ``dtype``            np.float32  dtype of the observation, state and action spaces (or float64)
-    ``action_mode``      normalized  ``"normalized"`` or ``"raw"`` (see Action)
-    ``rho_scale``        5.0         rho of a normalized a_rho = 1, > 0 (sized from Algorithm 4)
-    ``rho_limit``        1e6         bound of the raw rho action, > 0
-    ``obs_slots``        N - 1       message slots per observation, in [0, N - 1]
-    ``render_mode``      None        None, ``"human"`` or ``"rgb_array"``
-    ``clip_actions``     False       clip out-of-space actions instead of raising
-    ``record_series``    False       keep L, G, F, xbar per tick in ``env.unwrapped.engine``
-    ``record_genomes``   False       keep every genome per tick (``engine.state.traj``)
-    ===================  ==========  ==============================================================
+    ====================  ==========  ==============================================================
+    ``n_robots``          20          robots N (>= 1)
+    ``scenario``          scenario1   a built-in name (``scenario_names()``) or a ``Scenario``
+    ``w``                 0.5         weight of the global objective, in [0, 1]
+    ``comm_range_m``      0.5         communication range, metres (>= 0)
+    ``noise_std``         None        measurement-noise std; None keeps the scenario's
+    ``duration_s``        60.0        episode length, seconds (>= dt_s)
+    ``max_cycles``        None        episode length in steps (>= 1), instead of ``duration_s``
+    ``dt_s``              0.01        physics tick, seconds, in (0, 1]
+    ``control``           async       ``"async"`` (Exp loop lengths) or ``"sync"``
+    ``control_period_s``  0.1         loop period in sync mode, seconds (whole number of ticks)
+    ``message_model``     inbox       ``"inbox"`` or ``"snapshot"`` (SPEC section 2)
+    ``world``             None        a ``WorldConfig`` with every other world field
+    ``dtype``             np.float32  dtype of the observation, state and action spaces (or float64)
+    ``action_mode``       normalized  ``"normalized"`` or ``"raw"`` (see Action)
+    ``rho_scale``         5.0         rho of a normalized a_rho = 1, > 0 (sized from Algorithm 4)
+    ``rho_limit``         1e6         bound of the raw rho action, > 0
+    ``obs_slots``         N - 1       message slots per observation, in [0, N - 1]
+    ``render_mode``       None        None, ``"human"`` or ``"rgb_array"``
+    ``clip_actions``      False       clip out-of-space actions instead of raising
+    ``record_series``     False       keep L, G, F, xbar per tick in ``env.unwrapped.engine``
+    ``record_genomes``    False       keep every genome per tick (``engine.state.traj``)
+    ====================  ==========  ==============================================================
 
     Seeding follows Gymnasium: ``reset(seed=s)`` starts the same episode for ``s`` as ever (its
     engine seed is ``s``, kept in ``last_seed``); each later ``reset()`` without a seed takes

@@ -187,6 +187,9 @@ def test_reset_masks():
     with pytest.raises(NotImplementedError, match=r"partial reset of environments \[1\] out of 3.*"
                                                    r"per-environment reset"):
         env.reset(TensorDict({"_reset": torch.tensor([[False], [True], [False]])}, batch_size=[3]))
+    fresh = make_env(3, **SMALL)
+    with pytest.raises(RuntimeError, match="call reset"):
+        fresh.step(fresh.full_action_spec.rand())
 
 
 def test_ticks_per_step_equals_frame_skip_and_gives_one_decision_per_sync_loop():
