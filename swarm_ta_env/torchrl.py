@@ -97,6 +97,7 @@ class SwarmTorchRLEnv(EnvBase):
         self._act_low = self.contract.action_low.astype(self._np_dtype)
         self._act_high = self.contract.action_high.astype(self._np_dtype)
         self.last_seeds: list[int] = []
+        self._started = False
         self._make_specs()
         if seed is not None:
             self.set_seed(seed)
@@ -160,6 +161,7 @@ class SwarmTorchRLEnv(EnvBase):
         else:
             self._partial_reset(seeds, envs)
         self._fires[:] = self.engine.begin_tick()
+        self._started = True
         return self._output(reward=None, done=False)
 
     def _partial_reset(self, seeds: list[int], envs: np.ndarray) -> None:
@@ -174,7 +176,7 @@ class SwarmTorchRLEnv(EnvBase):
             self.last_seeds[b] = s
 
     def _step(self, tensordict: TensorDictBase) -> TensorDictBase:
-        if self.engine.done or not self.engine.seeds:
+        if not self._started or self.engine.done:
             raise RuntimeError("step() needs a running episode: call reset() first (every env's "
                                "episode ended at the last step, or none was started)")
         a = tensordict.get((self.group, "action")).detach()
