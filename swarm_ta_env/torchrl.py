@@ -201,7 +201,7 @@ class SwarmTorchRLEnv(EnvBase):
         obs = np.empty((B, self.world.n_robots, c.obs_size), dtype=self._np_dtype)
         E.encode_observations(self.engine, self._fires, c.n_slots, obs)
         state = np.empty((B, c.state_size), dtype=self._np_dtype)
-        E.encode_state(self.engine, self._fires, state)
+        E.encode_state(self.engine, self._fires, self.world.arena_side_m, state)
         agents = {"observation": torch.from_numpy(obs)}
         if reward is not None:
             agents["reward"] = torch.from_numpy(reward.astype(self._np_dtype)[..., None])

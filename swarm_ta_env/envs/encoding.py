@@ -142,11 +142,12 @@ def encode_observations(engine, fires: np.ndarray, n_slots: int, out: np.ndarray
     return out
 
 
-def encode_state(engine, fires: np.ndarray, out: np.ndarray) -> np.ndarray:
-    """Fill ``out`` [B, 9 N] with the global state of every environment."""
+def encode_state(engine, fires: np.ndarray, side_m: float, out: np.ndarray) -> np.ndarray:
+    """Fill ``out`` [B, 9 N] with the global state of every environment (``side_m``: the
+    arena side in metres, which positions are divided by)."""
     args = (engine.genomes, engine.pi, engine.msg_y, engine.msg_rho, fires, engine.positions,
             engine.headings)
-    side = float(engine.world.arena_side_m)
+    side = float(side_m)
     if out.shape[0] == 1:
         encode_state_env(*(a[0] for a in args), side, out[0])
     else:

@@ -191,7 +191,7 @@ class SwarmTaskAllocationEnv(ParallelEnv):
         if not self._started:
             raise RuntimeError("call reset() before state()")
         out = np.empty((1, self.contract.state_size), dtype=self.dtype)
-        return E.encode_state(self.engine, self._fires, out)[0]
+        return E.encode_state(self.engine, self._fires, self.world.arena_side_m, out)[0]
 
     # ------------------------------------------------------------------ episode
     def reset(self, seed: int | None = None,
