@@ -149,6 +149,8 @@ class SwarmTorchRLEnv(EnvBase):
         envs = None
         if tensordict is not None and "_reset" in tensordict.keys():
             mask = tensordict.get("_reset").reshape(self.num_envs).cpu().numpy()
+            if self._started and not mask.any():  # nothing to reset: the current frame
+                return self._output(reward=None, done=self.engine.done)
             if not mask.all():
                 envs = np.flatnonzero(mask)
         todo = range(self.num_envs) if envs is None else envs.tolist()

@@ -187,6 +187,8 @@ def test_reset_masks():
     with pytest.raises(NotImplementedError, match=r"partial reset of environments \[1\] out of 3.*"
                                                    r"per-environment reset"):
         env.reset(TensorDict({"_reset": torch.tensor([[False], [True], [False]])}, batch_size=[3]))
+    none = env.reset(TensorDict({"_reset": torch.zeros(3, 1, dtype=torch.bool)}, batch_size=[3]))
+    assert torch.equal(none["robots", "observation"], first)  # an all-False mask resets nothing
     fresh = make_env(3, **SMALL)
     with pytest.raises(RuntimeError, match="call reset"):
         fresh.step(fresh.full_action_spec.rand())
