@@ -187,8 +187,10 @@ def test_reset_masks():
     with pytest.raises(NotImplementedError, match=r"partial reset of environments \[1\] out of 3.*"
                                                    r"per-environment reset"):
         env.reset(TensorDict({"_reset": torch.tensor([[False], [True], [False]])}, batch_size=[3]))
-    none = env.reset(TensorDict({"_reset": torch.zeros(3, 1, dtype=torch.bool)}, batch_size=[3]))
-    assert torch.equal(none["robots", "observation"], first)  # an all-False mask resets nothing
+    # an all-False mask resets nothing (EnvBase._reset is the hook TorchRL calls with the mask;
+    # EnvBase.reset then fills the not-reset entries from its input tensordict)
+    none = env._reset(TensorDict({"_reset": torch.zeros(3, 1, dtype=torch.bool)}, batch_size=[3]))
+    assert torch.equal(none["robots", "observation"], again["robots", "observation"])
     fresh = make_env(3, **SMALL)
     with pytest.raises(RuntimeError, match="call reset"):
         fresh.step(fresh.full_action_spec.rand())
