@@ -153,6 +153,7 @@ class SwarmTorchRLEnv(EnvBase):
                 return self._output(reward=None, done=self.engine.done)
             if not mask.all():
                 envs = np.flatnonzero(mask)
+                self._check_partial_reset(envs)
         todo = range(self.num_envs) if envs is None else envs.tolist()
         seeds = [self._seeds[b].next(self._pending[b]) for b in todo]
         for b in todo:
@@ -166,13 +167,15 @@ class SwarmTorchRLEnv(EnvBase):
         self._started = True
         return self._output(reward=None, done=False)
 
-    def _partial_reset(self, seeds: list[int], envs: np.ndarray) -> None:
+    def _check_partial_reset(self, envs: np.ndarray) -> None:
         if "envs" not in inspect.signature(self.engine.reset).parameters:
             raise NotImplementedError(
                 f"partial reset of environments {envs.tolist()} out of {self.num_envs}: "
                 "SwarmEngine has no per-environment reset (reset(seeds, envs=...)) yet; every "
                 "episode has the same length, so a reset of all environments (an all-True "
                 "'_reset' mask, or none) is the supported case")
+
+    def _partial_reset(self, seeds: list[int], envs: np.ndarray) -> None:
         self.engine.reset(seeds, envs=envs)  # pragma: no cover - wired when the engine has it
         for b, s in zip(envs.tolist(), seeds, strict=True):
             self.last_seeds[b] = s
