@@ -9,18 +9,19 @@ TorchRL's ``VmasEnv``::
 Keys (B = num_envs, N = robots, D = 6 + 5 obs_slots, S = 9 N; layouts in
 :mod:`swarm_ta_env.envs.encoding`, actions in :mod:`swarm_ta_env.envs.contract`):
 
-============================  ==========  =================================================
-key                           shape       value
-============================  ==========  =================================================
-``("robots", "observation")``  [B, N, D]  the PettingZoo env's observation, same encoder
-``("robots", "action")``       [B, N, 3]  normalized (default) or raw actions, clipped into
-                                          the space; used by the robots whose loop fires
-``("robots", "reward")``       [B, N, 1]  Pi of each robot whose loop fires, else 0, summed
-                                          over the step's ``ticks_per_step`` ticks
-``"state"``                    [B, S]     the global state (PettingZoo ``state()``)
-``"done"`` / ``"terminated"`` /  [B, 1]   truncation at the episode's end (terminated is
-``"truncated"``                           always False); every env ends at the same step
-============================  ==========  =================================================
+=================================  =========  ============================================
+key                                shape      value
+=================================  =========  ============================================
+``("robots", "observation")``      [B, N, D]  the PettingZoo env's observation, same encoder
+``("robots", "action")``           [B, N, 3]  normalized (default) or raw actions, clipped
+                                              into the space; used by the robots whose
+                                              loop fires
+``("robots", "reward")``           [B, N, 1]  Pi of each robot whose loop fires, else 0,
+                                              summed over the step's ``ticks_per_step``
+``"state"``                        [B, S]     the global state (PettingZoo ``state()``)
+``"done"``, ``"terminated"``,      [B, 1]     truncation at the episode's end (terminated
+``"truncated"``                               is always False); all envs end together
+=================================  =========  ============================================
 
 ``env.group_map`` is ``{"robots": ["robot_0", ...]}`` (BenchMARL reads it), ``env.n_agents`` is N.
 
