@@ -56,6 +56,8 @@ from swarm_ta_env.envs import contract as C
 from swarm_ta_env.envs import encoding as E
 from swarm_ta_env.scenarios import Scenario, make_scenario
 
+__all__ = ["SwarmTorchRLEnv", "make_env"]
+
 _TORCH_DTYPE = {np.float32: torch.float32, np.float64: torch.float64}
 _WORLD_FIELDS = frozenset(WorldConfig.__dataclass_fields__)
 
