@@ -216,8 +216,9 @@ def _run_pettingzoo(policy: Policy, scen: Scenario, w: float, world: WorldConfig
                     record_series: bool, record_genomes: bool) -> SwarmEngine:
     from swarm_ta_env.swarm_task_allocation_v0 import parallel_env
 
-    env = parallel_env(world=world, scenario=scen, w=w, record_series=record_series,
-                       record_genomes=record_genomes)
+    # float64 raw actions: the policy's (x, y, rho) reach the engine exactly as computed
+    env = parallel_env(world=world, scenario=scen, w=w, dtype=np.float64, action_mode="raw",
+                       record_series=record_series, record_genomes=record_genomes)
     obs, _ = env.reset(seed=seed)
     agents = list(env.possible_agents)
     policy.reset(1, len(agents), [seed])
