@@ -17,7 +17,9 @@ Ties in an argmax go to the earliest inbox slot (order of first arrival).
 
 Policy random draws (the policy's own stream, one word each), per firing robot in index
 order: one per mutation (Alg. 1-3; Alg. 4 state 0), one per random candidate choice
-(Alg. 4 state 1 with a non-empty candidate set), one per new genome of ``random``.
+(Alg. 4 state 1 with a non-empty candidate set, ``biobjective_choice="uniform"``), one per
+new genome of ``random``. Other readings of the pseudo-code, for ablations, are the named
+options of :data:`OPTIONS` (the first value of each is the SPEC's and the default).
 """
 
 from __future__ import annotations
@@ -58,7 +60,25 @@ PS_PIMEAN_PRIME = 3  # Pi'_mean of Alg. 4
 N_PS = 4
 # parameters prm[...]
 PR_CODE, PR_SIGMA, PR_CLIP, PR_AFFINITY = 0, 1, 2, 3
-N_PR = 4
+# readings of the paper's pseudo-code beyond SPEC section 4 (ablations; the first is the SPEC's)
+PR_AFF_DIST, PR_AFF_COND, PR_BI_CHOICE, PR_BI_FLIP, PR_TIE = 4, 5, 6, 7, 8
+N_PR = 9
+OPTIONS: dict[str, tuple[str, ...]] = {
+    # Alg. 3 line 7 "Pi_m * exp(- x_n - x_m)": |x_n - x_m| / s, ((x_n - x_m) / s)^2, or the
+    # literal (x_n + x_m) / s
+    "affinity_distance": ("abs", "squared", "literal"),
+    # Alg. 3 line 6: copy when the raw max Pi_m beats Pi_n, or when the biased max beats Pi_n
+    # biased the same way (factor 1 for abs / squared)
+    "affinity_condition": ("raw", "biased"),
+    # Alg. 4 line 38: uniform over the candidates (one draw), the candidate genome nearest to
+    # x_n, or the candidate with the highest Pi_m (no draw; first slot on ties)
+    "biobjective_choice": ("uniform", "nearest", "best"),
+    # Alg. 4 lines 29-30: flip y_n when Delta_fitness < 0 and y_n = y_Mode ("on"), or never
+    "biobjective_flip": ("on", "off"),
+    # Alg. 4 line 22: a y_Mode tie goes to the robot's own y_n, to the first inbox slot's y
+    # (own y_n with an empty inbox), or to -1 (the lowest value)
+    "mode_tie": ("own", "first", "lowest"),
+}
 
 
 @njit(cache=True)
@@ -111,23 +131,47 @@ def act_env(prm: np.ndarray, fires: np.ndarray, x: np.ndarray, pi: np.ndarray, y
                 for s in range(1, m):
                     if inbox[i, s, L.M_PI] > inbox[i, best, L.M_PI]:
                         best = s
-                if inbox[i, best, L.M_PI] > pi[i]:
-                    if code == AFFINITY_EE:
-                        best = 0
-                        score = inbox[i, 0, L.M_PI] * math.exp(-abs(x[i] - inbox[i, 0, L.M_X]) / scale)
-                        for s in range(1, m):
-                            v = inbox[i, s, L.M_PI] * math.exp(-abs(x[i] - inbox[i, s, L.M_X]) / scale)
-                            if v > score:
-                                score = v
-                                best = s
+                if code == AFFINITY_EE:
+                    c = _affinity_centre(prm, scale, i, x, pi, inbox, m, best)
+                elif inbox[i, best, L.M_PI] > pi[i]:
                     c = inbox[i, best, L.M_X]
             out_x[i] = truncated_normal(rng, c, sigma, 0.0, 1.0, clip)
         else:
-            _biobjective_env(i, sigma, clip, x, pi, y, inbox_n, inbox, ps, rng, out_x, out_y, out_rho)
+            _biobjective_env(prm, i, sigma, clip, x, pi, y, inbox_n, inbox, ps, rng, out_x, out_y,
+                             out_rho)
 
 
 @njit(cache=True)
-def _biobjective_env(i, sigma, clip, x, pi, y, inbox_n, inbox, ps, rng, out_x, out_y, out_rho):
+def _affinity(dist: int, scale: float, xn: float, xm: float) -> float:
+    """The affinity factor of Alg. 3 line 7 under reading ``dist`` (see OPTIONS)."""
+    if dist == 0:
+        return math.exp(-abs(xn - xm) / scale)
+    if dist == 1:
+        return math.exp(-((xn - xm) / scale) ** 2)
+    return math.exp(-(xn + xm) / scale)
+
+
+@njit(cache=True)
+def _affinity_centre(prm, scale, i, x, pi, inbox, m, raw_best):
+    """Alg. 3 lines 6-8: the genome robot ``i`` mutates around (its own if it copies nobody)."""
+    dist = int(prm[PR_AFF_DIST])
+    biased = prm[PR_AFF_COND] != 0.0
+    if not biased and inbox[i, raw_best, L.M_PI] <= pi[i]:
+        return x[i]
+    best = 0
+    score = inbox[i, 0, L.M_PI] * _affinity(dist, scale, x[i], inbox[i, 0, L.M_X])
+    for s in range(1, m):
+        v = inbox[i, s, L.M_PI] * _affinity(dist, scale, x[i], inbox[i, s, L.M_X])
+        if v > score:
+            score = v
+            best = s
+    if biased and score <= pi[i] * _affinity(dist, scale, x[i], x[i]):
+        return x[i]
+    return inbox[i, best, L.M_X]
+
+
+@njit(cache=True)
+def _biobjective_env(prm, i, sigma, clip, x, pi, y, inbox_n, inbox, ps, rng, out_x, out_y, out_rho):
     """Algorithm 4 for firing robot ``i``."""
     yi = y[i]
     if ps[PS_STATE, i] == 0.0:
@@ -148,7 +192,10 @@ def _biobjective_env(i, sigma, clip, x, pi, y, inbox_n, inbox, ps, rng, out_x, o
         else:
             minus += 1
         total_pi += inbox[i, s, L.M_PI]
-    y_mode = 1.0 if plus > minus else (-1.0 if minus > plus else yi)
+    tie = int(prm[PR_TIE])
+    y_tie = yi if tie == 0 or (tie == 1 and m == 0) else (
+        (1.0 if inbox[i, 0, L.M_Y] > 0.0 else -1.0) if tie == 1 else -1.0)
+    y_mode = 1.0 if plus > minus else (-1.0 if minus > plus else y_tie)
     pi_mean = total_pi / (m + 1)
     prev = ps[PS_PIMEAN_PRIME, i]
     delta = 0.0 if prev == -math.inf else pi_mean - prev
@@ -161,24 +208,32 @@ def _biobjective_env(i, sigma, clip, x, pi, y, inbox_n, inbox, ps, rng, out_x, o
                 best = s
         if inbox[i, best, L.M_RHO] > rho_i:
             yi = 1.0 if inbox[i, best, L.M_Y] > 0.0 else -1.0
-    if delta < 0.0 and yi == y_mode:
+    if prm[PR_BI_FLIP] == 0.0 and delta < 0.0 and yi == y_mode:
         yi = -yi
     k = 0
     for s in range(m):
         xm = inbox[i, s, L.M_X]
         if (yi < 0.0 and xm < x[i]) or (yi > 0.0 and xm > x[i]):
             k += 1
+    choice = int(prm[PR_BI_CHOICE])
     if k > 0:
         ps[PS_XPRIME, i] = x[i]
         ps[PS_PIPRIME, i] = pi[i]
-        pick = randint(rng, k)
+        pick = randint(rng, k) if choice == 0 else -1
+        best_v = math.inf
         for s in range(m):
             xm = inbox[i, s, L.M_X]
             if (yi < 0.0 and xm < x[i]) or (yi > 0.0 and xm > x[i]):
-                if pick == 0:
-                    out_x[i] = xm
-                    break
-                pick -= 1
+                if choice == 0:
+                    if pick == 0:
+                        out_x[i] = xm
+                        break
+                    pick -= 1
+                else:  # nearest: smallest |x_m - x_n|; best: highest Pi_m
+                    v = abs(xm - x[i]) if choice == 1 else -inbox[i, s, L.M_PI]
+                    if v < best_v:
+                        best_v = v
+                        out_x[i] = xm
     out_y[i] = yi
     out_rho[i] = rho_i
     ps[PS_STATE, i] = 0.0
@@ -212,10 +267,12 @@ class RuleBasedPolicy(Policy):
         mutation: ``"truncated"`` (default) or ``"clip"``.
         affinity_scale: the genome distance scale of the affinity factor (affinity EE only);
             the paper's formula is scale 1.
+        options: other readings of the pseudo-code, a key of :data:`OPTIONS` each (e.g.
+            ``biobjective_flip="off"``); every default is SPEC section 4's reading.
     """
 
     def __init__(self, name: str, sigma_exp: float | None = None, mutation: str = "truncated",
-                 affinity_scale: float = 1.0) -> None:
+                 affinity_scale: float = 1.0, **options: str) -> None:
         check_choice("algorithm", name, tuple(CODES))
         check_choice("mutation", mutation, MUTATIONS)
         sigma = DEFAULT_SIGMA_EXP[name] if sigma_exp is None else sigma_exp
@@ -224,12 +281,20 @@ class RuleBasedPolicy(Policy):
         else:
             check_range("sigma_exp", sigma, 0, lo_open=True)
         check_range("affinity_scale", affinity_scale, 0, lo_open=True)
+        for key, value in options.items():
+            if key not in OPTIONS:
+                raise ValueError(f"unknown policy option {key!r}; known: sigma_exp, mutation, "
+                                 f"affinity_scale, {', '.join(OPTIONS)}")
+            check_choice(key, value, OPTIONS[key])
+        self.options = {k: options.get(k, v[0]) for k, v in OPTIONS.items()}
         self.name = name
         self.sigma_exp = float(sigma)
         self.mutation = mutation
         self.affinity_scale = float(affinity_scale)
         self.params = np.array([CODES[name], self.sigma_exp, 1.0 if mutation == "clip" else 0.0,
-                                self.affinity_scale], dtype=np.float64)
+                                self.affinity_scale,
+                                *(OPTIONS[k].index(v) for k, v in self.options.items())],
+                               dtype=np.float64)
         self.state = np.zeros((0, N_PS, 0))
         self.rng = np.zeros((0, 4), dtype=np.uint64)
         self._out = np.zeros((3, 0, 0))
@@ -260,4 +325,5 @@ class RuleBasedPolicy(Policy):
     def describe(self) -> dict[str, object]:
         """Parameters for results tables."""
         return {"algorithm": self.name, "sigma_exp": self.sigma_exp, "mutation": self.mutation,
-                "affinity_scale": self.affinity_scale}
+                "affinity_scale": self.affinity_scale,
+                **{k: v for k, v in self.options.items() if v != OPTIONS[k][0]}}

@@ -71,6 +71,8 @@ class WorldConfig:
             or ``"snapshot"`` (latest broadcast of every robot currently in range).
         inbox_capacity: inbox slots per robot; ``None`` picks min(n_robots - 1, 3 * expected
             robots in range + 16). Messages beyond it are dropped and counted.
+        init_genome_low, init_genome_high: initial genomes are U(low, high) (SPEC: U(0, 1);
+            other ranges only for ablations of the initial distribution).
     """
 
     n_robots: int = 20
@@ -90,6 +92,8 @@ class WorldConfig:
     control_period_s: float = 0.1
     message_model: str = "inbox"
     inbox_capacity: int | None = None
+    init_genome_low: float = 0.0
+    init_genome_high: float = 1.0
 
     def __post_init__(self) -> None:
         check_range("n_robots", self.n_robots, 1, integer=True)
@@ -115,6 +119,8 @@ class WorldConfig:
         check_choice("message_model", self.message_model, MESSAGE_MODELS)
         if self.inbox_capacity is not None:
             check_range("inbox_capacity", self.inbox_capacity, 1, integer=True)
+        check_range("init_genome_low", self.init_genome_low, 0.0, 1.0, hi_open=True)
+        check_range("init_genome_high", self.init_genome_high, self.init_genome_low, 1.0, lo_open=True)
         object.__setattr__(self, "n_robots", int(self.n_robots))
 
     @property

@@ -49,6 +49,7 @@ def build_params(world: WorldConfig, scenario: Scenario, w: float) -> np.ndarray
     P[L.P_SNAPSHOT] = 1.0 if world.message_model == "snapshot" else 0.0
     P[L.P_NOISE] = scenario.noise_std
     P[L.P_W] = w
+    P[L.P_INIT_LO], P[L.P_INIT_HI] = world.init_genome_low, world.init_genome_high
     reach = max(world.comm_range_m, world.sense_range_m)
     max_cells = 2 * math.ceil(math.sqrt(world.n_robots)) + 1
     ncx = max_cells if reach <= 0 else int(min(max(1, math.floor(world.arena_side_m / reach)), max_cells))

@@ -51,7 +51,8 @@ __all__ = ["apply_env", "begin_tick_env", "broadcast_env", "build_grid", "clocks
 
 @njit(cache=True)
 def reset_env(R: np.ndarray, P: np.ndarray, rng: np.ndarray) -> None:
-    """Initial state: uniform positions, headings and genomes, y uniform on {-1, +1}."""
+    """Initial state: uniform positions, headings and genomes (U(init_genome_low,
+    init_genome_high), by default U(0, 1)), y uniform on {-1, +1}."""
     side = P[L.P_SIDE]
     n = R.shape[1]
     R[:, :] = 0.0
@@ -59,7 +60,7 @@ def reset_env(R: np.ndarray, P: np.ndarray, rng: np.ndarray) -> None:
         R[L.POS_X, i] = side * uniform_open(rng)
         R[L.POS_Y, i] = side * uniform_open(rng)
         R[L.HEADING, i] = 2.0 * math.pi * uniform_open(rng)
-        R[L.GENOME, i] = uniform_open(rng)
+        R[L.GENOME, i] = P[L.P_INIT_LO] + (P[L.P_INIT_HI] - P[L.P_INIT_LO]) * uniform_open(rng)
         R[L.MSG_Y, i] = 1.0 if uniform_open(rng) < 0.5 else -1.0
         R[L.MOTION, i] = L.FORWARD
         R[L.MOTION_TIMER, i] = exponential(rng, P[L.P_FWD_MEAN])

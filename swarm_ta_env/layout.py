@@ -50,7 +50,9 @@ P_NOISE = 13
 P_W = 14
 P_CELL_W = 15
 P_NCX = 16
-N_PARAMS = 17
+P_INIT_LO = 17  # initial genomes ~ U(P_INIT_LO, P_INIT_HI)
+P_INIT_HI = 18
+N_PARAMS = 19
 
 # message fields, inbox_msg[b, n, slot, MSG_*] and last_broadcast[b, n, MSG_*]
 M_X = 0

@@ -147,7 +147,7 @@ class ReferenceSwarm:
             px = wd.arena_side_m * uniform_open(self.rng)
             py = wd.arena_side_m * uniform_open(self.rng)
             heading = 2.0 * math.pi * uniform_open(self.rng)
-            genome = uniform_open(self.rng)
+            genome = wd.init_genome_low + (wd.init_genome_high - wd.init_genome_low) * uniform_open(self.rng)
             sign = 1.0 if uniform_open(self.rng) < 0.5 else -1.0
             robot = RefRobot(x=px, y=py, heading=heading, genome=genome, msg_y=sign)
             robot.timer = exponential(self.rng, wd.forward_mean_s)

@@ -31,6 +31,12 @@ grid's ``scenario`` / ``algorithm`` is optional; defaults shown)::
 
     [record]
     genome_runs = 0                     # runs per cell whose x_n(t) are kept (Fig. 8/9)
+    derived = []                        # per-run measures (benchmarks.experiments.measures)
+
+    [arms.NAME]                         # optional axis of named world / policy / landscape
+    world = { inbox_capacity = 2 }      # overrides (ablations); cell ids end in /arm=NAME
+    policy = { affinity_scale = 0.1 }
+    landscape = { f = [[0.35, 0.2, 1.0]], g = [[0.65, 0.2, 1.0]] }   # (centre, width, weight)
 
     [figures]                           # output file stem = figure kind (figures.FIGURE_KINDS)
     fig2_peak_scatter = "peak_scatter"
@@ -60,6 +66,7 @@ from typing import Any
 
 from agents.registry import POLICIES, SB3_PREFIX
 from agents.rule_based import DEFAULT_SIGMA_EXP
+from benchmarks.experiments.measures import parse_arms, validate_arms
 from swarm_ta_env.config import MESSAGE_MODELS, WorldConfig, check_range
 from swarm_ta_env.scenarios import scenario_names
 
@@ -70,7 +77,7 @@ SCENARIO_NOISE = "scenario"
 SCHEMA_VERSION = 1  # bump when the meaning of a results row changes
 _ID_RE = re.compile(r"^[A-Za-z0-9_-]+$")
 _TOP_KEYS = {"id", "title", "paper", "seeds", "seed_offset", "duration_s", "grid", "world",
-             "policy", "record", "figures", "quick"}
+             "policy", "record", "figures", "quick", "arms"}
 _GRID_KEYS = ("scenario", "algorithm", "w", "sigma_exp", "comm_range_m", "noise_std",
               "message_model")
 _WORLD_RESERVED = {"duration_s", "comm_range_m", "message_model"}
@@ -100,13 +107,16 @@ class Cell:
     comm_range_m: float
     noise_std: float | str
     message_model: str
+    arm: str = ""
 
     @property
     def cell_id(self) -> str:
         """Readable unique key, e.g.
-        ``scenario1/baseline_ee/w=0.5/sigma=table2/comm=0.5/noise=scenario/inbox``."""
+        ``scenario1/baseline_ee/w=0.5/sigma=table2/comm=0.5/noise=scenario/inbox`` (then
+        ``/arm=NAME`` in a definition with arms)."""
         return (f"{self.scenario}/{self.algorithm}/w={self.w:g}/sigma={_fmt(self.sigma_exp)}/"
-                f"comm={self.comm_range_m:g}/noise={_fmt(self.noise_std)}/{self.message_model}")
+                f"comm={self.comm_range_m:g}/noise={_fmt(self.noise_std)}/{self.message_model}"
+                + (f"/arm={self.arm}" if self.arm else ""))
 
     @property
     def resolved_sigma_exp(self) -> float | None:
@@ -148,6 +158,8 @@ class ExperimentDefinition:
     quick: QuickSettings = field(default_factory=QuickSettings)
     w_range: tuple[float, float, float] | None = None
     variant: str = "full"
+    arms: tuple[tuple[str, str], ...] = ()  # (name, canonical JSON of its table), in order
+    derived: tuple[str, ...] = ()
 
     def __post_init__(self) -> None:
         _validate(self)
@@ -160,8 +172,12 @@ class ExperimentDefinition:
     # ----- grid
     def cells(self) -> list[Cell]:
         """Every cell in canonical order (the product of the axes, scenario outermost)."""
-        axes = [getattr(self, k) for k in _GRID_KEYS]
+        axes = [getattr(self, k) for k in _GRID_KEYS] + [[a for a, _ in self.arms] or [""]]
         return [Cell(i, *combo) for i, combo in enumerate(itertools.product(*axes))]
+
+    def arm_table(self, arm: str) -> dict[str, Any]:
+        """The overrides of an arm (``{}`` for the no-arm cell)."""
+        return json.loads(dict(self.arms)[arm]) if arm else {}
 
     @property
     def seed_list(self) -> list[int]:
@@ -175,14 +191,16 @@ class ExperimentDefinition:
 
     def world_config(self, cell: Cell) -> WorldConfig:
         """The world of a cell (definition's world overrides, duration, range, messages)."""
-        return WorldConfig(**dict(self.world), duration_s=self.duration_s,
-                           comm_range_m=cell.comm_range_m, message_model=cell.message_model)
+        return WorldConfig(**{**dict(self.world), **self.arm_table(cell.arm).get("world", {})},
+                           duration_s=self.duration_s, comm_range_m=cell.comm_range_m,
+                           message_model=cell.message_model)
 
     def policy_kwargs(self, cell: Cell) -> dict[str, Any]:
         """Options passed to make_policy for a cell (none for learned policies)."""
         if cell.algorithm.startswith(SB3_PREFIX):
             return {}
-        return {**dict(self.policy), "sigma_exp": cell.resolved_sigma_exp}
+        return {**dict(self.policy), **self.arm_table(cell.arm).get("policy", {}),
+                "sigma_exp": cell.resolved_sigma_exp}
 
     # ----- variants, identity
     def quick_variant(self) -> ExperimentDefinition:
@@ -206,6 +224,9 @@ class ExperimentDefinition:
         """Every field that changes the results table (what :meth:`hash` covers)."""
         d = {k: v for k, v in asdict(self).items() if k not in ("title", "paper", "figures", "quick")}
         d["schema_version"] = SCHEMA_VERSION
+        for k in ("arms", "derived"):  # absent when unused: older definitions keep their hash
+            if not d[k]:
+                del d[k]
         return json.loads(json.dumps(d))
 
     def hash(self) -> str:
@@ -234,6 +255,8 @@ def from_dict(d: dict[str, Any]) -> ExperimentDefinition:
     kw["world"] = tuple(tuple(p) for p in kw.get("world", ()))
     kw["policy"] = tuple(tuple(p) for p in kw.get("policy", ()))
     kw["figures"] = tuple(tuple(p) for p in kw.get("figures", ()))
+    kw["arms"] = tuple(tuple(p) for p in kw.get("arms", ()))
+    kw["derived"] = tuple(kw.get("derived", ()))
     kw["quick"] = QuickSettings(**kw.get("quick", {}))
     if kw.get("w_range") is not None:
         kw["w_range"] = tuple(kw["w_range"])
@@ -270,6 +293,7 @@ def parse_definition(data: dict[str, Any], source: str = "definition") -> Experi
     kw["world"] = tuple(sorted(dict(data.get("world", {})).items()))
     kw["policy"] = tuple(sorted(dict(data.get("policy", {})).items()))
     kw["genome_runs"] = dict(data.get("record", {})).get("genome_runs", 0)
+    kw["arms"], kw["derived"] = parse_arms(data, source)
     kw["figures"] = tuple((str(k), str(v)) for k, v in dict(data.get("figures", {})).items())
     try:
         kw["quick"] = QuickSettings(**dict(data.get("quick", {})))
@@ -363,6 +387,7 @@ def _validate(d: ExperimentDefinition) -> None:
         raise ValueError(f"[world]: unknown fields {sorted(set(world) - allowed)}; "
                          f"allowed: {sorted(allowed)}")
     WorldConfig(**world, duration_s=d.duration_s)  # validates the values
+    validate_arms(d, _ID_RE, _WORLD_RESERVED)
     for name, kind in d.figures:
         if kind not in FIGURE_KINDS:
             raise ValueError(f"figures.{name}: unknown figure kind {kind!r}; "
@@ -372,3 +397,4 @@ def _validate(d: ExperimentDefinition) -> None:
     check_range("quick.duration_s", d.quick.duration_s, 0, lo_open=True)
     if d.variant not in ("full", "quick"):
         raise ValueError(f"variant must be 'full' or 'quick', got {d.variant!r}")
+

@@ -78,16 +78,24 @@ def run_cell(definition: ExperimentDefinition,
              cell: Cell) -> tuple[pd.DataFrame, dict[str, np.ndarray] | None]:
     """Run one cell over all seeds: (rows, genome arrays or None)."""
     from agents.loop import run_episodes
+    from benchmarks.experiments.measures import arm_scenario, derived_measures
     from swarm_ta_env.scenarios import make_scenario
 
     world = definition.world_config(cell)
     scen = make_scenario(cell.scenario, None if isinstance(cell.noise_std, str) else cell.noise_std)
-    keep = definition.genome_runs
+    scen = arm_scenario(scen, definition.arm_table(cell.arm), cell.arm)
+    keep, derived = definition.genome_runs, definition.derived
     res = run_episodes(cell.algorithm, scen, cell.w, definition.seed_list, world,
                        policy_kwargs=definition.policy_kwargs(cell), optimality_gap=False,
-                       record_series=keep > 0, record_genomes=keep > 0)
-    metrics = dict(res.metrics)
-    best = _best_total(cell.scenario, cell.noise_std, cell.w, world.n_robots)
+                       record_series=keep > 0 or "convergence" in derived,
+                       record_genomes=keep > 0 or "groups" in derived)
+    metrics = {**res.metrics, **derived_measures(derived, res, world.dt_s, scen.f)}
+    if definition.arm_table(cell.arm).get("landscape"):  # not a named scenario: no cached front
+        from swarm_ta_env.pareto import best_total
+
+        best: float | None = float(best_total(scen, cell.w, n_robots=world.n_robots))
+    else:
+        best = _best_total(cell.scenario, cell.noise_std, cell.w, world.n_robots)
     if best is not None:
         metrics["optimality_gap"] = best - metrics["peak_total"]
     config = dict(res.config)
@@ -101,6 +109,7 @@ def run_cell(definition: ExperimentDefinition,
         **{k: [v] * n for k, v in config.items()},
         "algorithm": [cell.algorithm] * n, "policy_name": [policy_name] * n,
         "sigma_exp_setting": [str(cell.sigma_exp)] * n, "noise_std_setting": [str(cell.noise_std)] * n,
+        **({"arm": [cell.arm] * n} if cell.arm else {}),
     }
     genomes = None
     if keep > 0:
