@@ -5,9 +5,10 @@
     swarm-ta report DIR
 
 ``experiment`` runs (or resumes) one definition into DIR and draws its figures there;
-``reproduce`` runs all seven experiments of SPEC section 7 into DIR/<id>/ as one sweep, then
-writes DIR/report.md and DIR/report.html. A results folder made with another definition is
-refused (exit status 2).
+``reproduce`` runs all seven experiments of SPEC section 7 and the ablations
+(:data:`benchmarks.experiments.ablations.ABLATION_IDS`, unless ``--no-ablations``) into
+DIR/<id>/ as one sweep, then writes DIR/report.md and DIR/report.html. A results folder made
+with another definition is refused (exit status 2).
 """
 
 from __future__ import annotations
@@ -53,10 +54,13 @@ def register_experiment(sub: argparse._SubParsersAction) -> None:
 def register_reproduce(sub: argparse._SubParsersAction) -> None:
     """Add ``swarm-ta reproduce``."""
     p = sub.add_parser("reproduce", help="run all seven experiments of the paper and write the report",
-                       description="Run every experiment of SPEC section 7 into DIR/<id>/, draw the "
-                                   "figures and write DIR/report.md and DIR/report.html.")
+                       description="Run every experiment of SPEC section 7 and the ablations into "
+                                   "DIR/<id>/, draw the figures and write DIR/report.md and "
+                                   "DIR/report.html.")
     _add_run_options(p)
     p.add_argument("--only", metavar="ID[,ID...]", help="run only these experiment ids")
+    p.add_argument("--no-ablations", action="store_true",
+                   help="only the seven experiments of the paper, not the ablations")
     p.set_defaults(func=_reproduce)
 
 
@@ -118,12 +122,17 @@ def _reproduce(args: argparse.Namespace) -> int:
     from benchmarks.experiments.runner import Job
 
     start = time.perf_counter()
+    from benchmarks.experiments.ablations import ABLATION_IDS
+
     definitions = builtin_definitions()
+    if not args.no_ablations:
+        definitions += [load_definition(i) for i in ABLATION_IDS]
     if args.only:
         wanted = [s.strip() for s in args.only.split(",") if s.strip()]
-        bad = [w for w in wanted if w not in EXPERIMENT_IDS]
+        known = [*EXPERIMENT_IDS, *ABLATION_IDS]
+        bad = [w for w in wanted if w not in known]
         if bad:
-            raise ValueError(f"--only: unknown experiment ids {bad}; known: {', '.join(EXPERIMENT_IDS)}")
+            raise ValueError(f"--only: unknown experiment ids {bad}; known: {', '.join(known)}")
         definitions = [d for d in definitions if d.id in wanted]
     out = Path(args.out)
     jobs = [Job(_variant(d, args), str(out / d.id)) for d in definitions]

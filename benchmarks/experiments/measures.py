@@ -14,11 +14,15 @@ genomes (so only scalars reach the results table), and the parsing of definition
   at least GROUP_MIN = 2 robots (10% of 20) on each side. Columns: ``two_groups_final``
   (1/0 on the final genomes), ``largest_gap_final``, ``split_time_frac`` (fraction of the
   1 s samples of the episode's second half with two groups), ``collapsed`` (1 when the run
-  had two groups at some sample and ends without), and the group tenure: each robot is
-  labelled low / high by the boundary b between f's two highest optima with a hysteresis of
-  TENURE_BAND = 0.1 (a robot moves to "high" when x > b + 0.1 and to "low" when x < b - 0.1),
-  ``group_switches_per_min`` (label changes per robot per minute) and ``group_tenure_s``
-  (mean length, s, of a robot's stretches in one group: robot-time / stretches).
+  had two groups at some 1 s sample from t = COLLAPSE_FROM_S = 5 s on and ends without), and
+  the group tenure: each robot is labelled low / high by the boundary b between f's two
+  highest optima with a hysteresis of TENURE_BAND = 0.1 (a robot moves to "high" when
+  x > b + 0.1 and to "low" when x < b - 0.1); ``excursions_per_min`` counts every label change
+  per robot-minute; a *lasting* switch is one whose new label holds for at least MIN_DWELL_S =
+  1 s (shorter excursions, e.g. a copied genome dropped at the next loop, are ignored):
+  ``group_switches_per_min`` (lasting switches per robot-minute) and ``group_tenure_s`` (mean
+  length, s, of a robot's stretches in one group between lasting switches: robot-time /
+  stretches).
 """
 
 from __future__ import annotations
@@ -34,6 +38,8 @@ import numpy as np
 GROUP_GAP = 0.2
 GROUP_MIN = 2
 TENURE_BAND = 0.1
+MIN_DWELL_S = 1.0
+COLLAPSE_FROM_S = 5.0
 SMOOTH_S = 1.0
 FINAL_WINDOW_S = 10.0
 ARM_KEYS = ("world", "policy", "landscape")
@@ -81,14 +87,31 @@ def group_labels(traj: np.ndarray, boundary: float, band: float = TENURE_BAND) -
     return lab
 
 
-def tenure(traj: np.ndarray, dt: float, boundary: float, band: float = TENURE_BAND) -> tuple[float, float]:
-    """(label changes per robot per minute, mean stretch in one group in s) of one run's
-    genome trajectory float[T, N] sampled every ``dt`` seconds."""
+def lasting_switches(labels: np.ndarray, min_dwell: int) -> int:
+    """Label changes of one robot's label sequence after which the new label holds for at
+    least ``min_dwell`` samples (shorter excursions are ignored; a final stretch shorter than
+    that counts only if it ends the sequence after ``min_dwell`` samples, i.e. never)."""
+    change = np.flatnonzero(np.diff(labels)) + 1
+    starts = np.concatenate([[0], change])
+    lengths = np.diff(np.concatenate([starts, [len(labels)]]))
+    current, count = labels[0], 0
+    for st, ln in zip(starts, lengths, strict=True):
+        if labels[st] != current and ln >= min_dwell:
+            current, count = labels[st], count + 1
+    return count
+
+
+def tenure(traj: np.ndarray, dt: float, boundary: float, band: float = TENURE_BAND,
+           min_dwell_s: float = MIN_DWELL_S) -> tuple[float, float, float]:
+    """(excursions per robot-minute, lasting switches per robot-minute, mean stretch in one
+    group in s) of one run's genome trajectory float[T, N] sampled every ``dt`` seconds."""
     lab = group_labels(traj, boundary, band)
-    switches = int(np.abs(np.diff(lab, axis=0)).sum())
     n = traj.shape[1]
-    duration = (traj.shape[0] - 1) * dt
-    return switches / (n * duration / 60.0), n * duration / (switches + n)
+    minutes = n * (traj.shape[0] - 1) * dt / 60.0
+    raw = int(np.abs(np.diff(lab, axis=0)).sum())
+    dwell = max(1, round(min_dwell_s / dt))
+    lasting = sum(lasting_switches(lab[:, i], dwell) for i in range(n))
+    return raw / minutes, lasting / minutes, 60.0 * minutes / (lasting + n)
 
 
 def group_measures(genomes: np.ndarray, dt: float, boundary: float) -> dict[str, np.ndarray]:
@@ -99,12 +122,14 @@ def group_measures(genomes: np.ndarray, dt: float, boundary: float) -> dict[str,
     split = two_groups(samples)
     half = split[:, samples.shape[1] // 2:]
     final = genomes[:, -1]
-    ten = np.array([tenure(genomes[r], dt, boundary) for r in range(runs)]).reshape(runs, 2)
+    ten = np.array([tenure(genomes[r], dt, boundary) for r in range(runs)]).reshape(runs, 3)
+    late = split[:, round(COLLAPSE_FROM_S):]
     return {"two_groups_final": two_groups(final).astype(np.float64),
             "largest_gap_final": largest_gap(final),
             "split_time_frac": half.mean(axis=1),
-            "collapsed": (split.any(axis=1) & ~two_groups(final)).astype(np.float64),
-            "group_switches_per_min": ten[:, 0], "group_tenure_s": ten[:, 1]}
+            "collapsed": (late.any(axis=1) & ~two_groups(final)).astype(np.float64),
+            "excursions_per_min": ten[:, 0], "group_switches_per_min": ten[:, 1],
+            "group_tenure_s": ten[:, 2]}
 
 
 # ----------------------------------------------------------------------------- convergence

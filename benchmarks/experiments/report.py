@@ -2,9 +2,11 @@
 embedded as base64 PNG), built from one list of blocks.
 
 Sections: overview; per experiment its settings and figures; Table 1 in full under every
-message model beside the paper's numbers; the optimality gap per algorithm and w range; and
-"Differences from the paper", whose statements are computed from the numbers
-(:mod:`benchmarks.experiments.claims`).
+message model beside the paper's numbers, and SPEC section 8's prototype at matching seed
+counts; the optimality gap per algorithm and w range; "Ablations" (one table per difference,
+:mod:`benchmarks.experiments.ablation_report`); and "Differences from the paper", whose
+statements and ablation verdicts are computed from the numbers
+(:mod:`benchmarks.experiments.claims`, :mod:`benchmarks.experiments.ablations`).
 """
 
 from __future__ import annotations
@@ -115,35 +117,6 @@ def _w_text(w: tuple[float, ...]) -> str:
     return ", ".join(f"{x:g}" for x in w)
 
 
-# SPEC section 8: an independent prototype of the SPEC (20 seeds, 60 s), Table-2 sigmas,
-# (peak G, peak L, mean total); a faithful engine lands near these
-SPEC8_REFERENCE = {
-    ("inbox", "individual_random_walk"): (11.67, 17.27, 12.93),
-    ("inbox", "baseline_ee"): (11.01, 18.41, 13.51),
-    ("inbox", "affinity_ee"): (10.79, 18.60, 13.50),
-    ("inbox", "biobjective_ee"): (13.28, 17.38, 14.44),
-    ("snapshot", "baseline_ee"): (11.35, 18.27, 13.74),
-    ("snapshot", "affinity_ee"): (11.28, 18.36, 13.74),
-    ("snapshot", "biobjective_ee"): (14.91, 16.05, 14.52),
-}
-
-
-def _reference_rows(t1: pd.DataFrame) -> list[list[Any]]:
-    from agents.rule_based import DEFAULT_SIGMA_EXP
-
-    rows = []
-    for (mm, alg), ref in SPEC8_REFERENCE.items():
-        r = t1[(t1["message_model"] == mm) & (t1["algorithm"] == alg)
-               & np.isclose(t1["sigma_exp"], DEFAULT_SIGMA_EXP[alg])]
-        if r.empty:
-            continue
-        ours = [float(r.iloc[0][m]) for m in ("peak_global", "peak_local", "mean_total")]
-        rows.append([label(alg), mm, " / ".join(f"{v:.2f}" for v in ours),
-                     " / ".join(f"{v:.2f}" for v in ref),
-                     " / ".join(f"{o - v:+.2f}" for o, v in zip(ours, ref, strict=True))])
-    return rows
-
-
 def _table1_blocks(res: ExperimentResults) -> list[Block]:
     t1 = table1(res.df)
     mutation = dict(res.definition.policy).get("mutation", "truncated")
@@ -152,13 +125,6 @@ def _table1_blocks(res: ExperimentResults) -> list[Block]:
                          "SPEC section 8: the run-to-run spread of a 20-seed mean is about ±0.3.")]
     for mm in sorted(t1["message_model"].unique()):
         blocks += [Block("h3", f'Message model "{mm}"'), Block("md", table1_markdown(t1, mm))]
-    rows = _reference_rows(t1)
-    if rows:
-        blocks += [Block("h3", "Against the SPEC section 8 prototype (Table-2 sigmas)"),
-                   Block("p", "An independent prototype of the SPEC; a large difference means a bug on "
-                              "one side (spread of a 20-seed mean about ±0.3)."),
-                   Block("table", header=["algorithm", "message model", "ours G / L / mean",
-                                          "prototype G / L / mean", "ours - prototype"], rows=rows)]
     return blocks
 
 
@@ -196,6 +162,13 @@ def _pm(r: pd.DataFrame, b: str) -> str:
 
 def build_report(root: Path) -> list[Block]:
     """Every block of the report of the results under ``root``."""
+    from benchmarks.experiments.ablation_report import (
+        ablation_blocks,
+        all_verdicts,
+        annotated_findings,
+        spec8_blocks,
+    )
+    from benchmarks.experiments.ablations import ABLATION_IDS
     from benchmarks.experiments.claims import differences
 
     root = Path(root)
@@ -211,14 +184,18 @@ def build_report(root: Path) -> list[Block]:
     sigma = [r for r in results if "table1" in dict(r.definition.figures).values()]
     for res in sigma:
         blocks += _table1_blocks(res)
-    blocks += _gap_blocks(results)
+    by_id = {r.definition.id: r for r in results}
+    blocks += spec8_blocks(by_id)
+    blocks += _gap_blocks([r for r in results if r.definition.id not in ABLATION_IDS])
     blocks += _learned_blocks(root)
+    verdicts = all_verdicts(by_id)
+    blocks += ablation_blocks(by_id, verdicts)
     blocks += [Block("h2", "Differences from the paper"),
                Block("p", "Each statement is computed from the results above. SPEC section 8: where "
                           "the paper describes emergent behaviour in words, this model need not agree; "
                           "Scenarios 3.x are reconstructions (SPEC section 3).")]
-    findings = differences({r.definition.id: r for r in results})
-    blocks.append(Block("list", items=[f.markdown() for f in findings]))
+    findings = differences(by_id)
+    blocks.append(Block("list", items=annotated_findings(findings, by_id, verdicts)))
     return blocks
 
 
