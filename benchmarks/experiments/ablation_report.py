@@ -107,7 +107,11 @@ def spec8_rows(df: Any, ref: dict[tuple[str, str], tuple[float, float, float]]) 
         for metric, p in zip(TABLE1_METRICS, proto, strict=True):
             v = d[metric].to_numpy()
             se = float(v.std(ddof=1) / math.sqrt(len(v)))
-            z = (float(v.mean()) - p) / (math.sqrt(2) * se)
+            diff = float(v.mean()) - p
+            if se > 0:
+                z = diff / (math.sqrt(2) * se)
+            else:  # constant column: equal to the printed precision, or infinitely far
+                z = 0.0 if abs(diff) < 5e-3 else math.copysign(math.inf, diff)
             cells.append(f"{v.mean():.2f} ± {se:.2f}")
             zs.append(z)
         rows.append([label(alg), mm, len(d), " / ".join(cells), " / ".join(f"{p:.2f}" for p in proto),

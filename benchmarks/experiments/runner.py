@@ -74,6 +74,13 @@ def _best_total(scenario: str, noise: float | str, w: float, n_robots: int) -> f
     return float(best_total(scen, w, n_robots=n_robots))
 
 
+@lru_cache(maxsize=256)
+def _arm_best_total(scen: Any, w: float, n_robots: int) -> float:
+    from swarm_ta_env.pareto import best_total
+
+    return float(best_total(scen, w, n_robots=n_robots))
+
+
 def run_cell(definition: ExperimentDefinition,
              cell: Cell) -> tuple[pd.DataFrame, dict[str, np.ndarray] | None]:
     """Run one cell over all seeds: (rows, genome arrays or None)."""
@@ -90,10 +97,8 @@ def run_cell(definition: ExperimentDefinition,
                        record_series=keep > 0 or "convergence" in derived,
                        record_genomes=keep > 0 or "groups" in derived)
     metrics = {**res.metrics, **derived_measures(derived, res, world.dt_s, scen.f)}
-    if definition.arm_table(cell.arm).get("landscape"):  # not a named scenario: no cached front
-        from swarm_ta_env.pareto import best_total
-
-        best: float | None = float(best_total(scen, cell.w, n_robots=world.n_robots))
+    if definition.arm_table(cell.arm).get("landscape"):  # an arm's own landscape
+        best: float | None = _arm_best_total(scen, cell.w, world.n_robots)
     else:
         best = _best_total(cell.scenario, cell.noise_std, cell.w, world.n_robots)
     if best is not None:
