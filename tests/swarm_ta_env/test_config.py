@@ -35,6 +35,10 @@ BAD_FIELDS = [  # (field, bad value, allowed range as printed)
     ("control_period_s", 0.001, "[0.01, inf)"),
     ("inbox_capacity", 0, "[1, inf)"),
     ("inbox_capacity", 2.5, "[1, inf)"),
+    ("init_genome_low", 1.0, "[0, 1)"),
+    ("init_genome_low", -0.1, "[0, 1)"),
+    ("init_genome_high", 0.0, "(0, 1]"),  # must exceed init_genome_low = 0
+    ("init_genome_high", 1.5, "(0, 1]"),
 ]
 
 
@@ -170,3 +174,19 @@ def test_scenario_bad_fields() -> None:
         Scenario("s", f, f, noise_std=-0.1)
     with pytest.raises(ValueError, match=r"noise_std must be a finite number >= 0, got -1"):
         make_scenario("scenario1", noise_std=-1.0)
+
+
+def test_initial_genomes_follow_the_configured_range() -> None:
+    from swarm_ta_env.layout import GENOME
+
+    engine = SwarmEngine(WorldConfig(init_genome_low=0.3, init_genome_high=0.5), make_scenario("scenario1"),
+                         0.5, 64)
+    engine.reset(list(range(64)))
+    x = engine.state.robots[:, GENOME, :]
+    assert x.min() >= 0.3 and x.max() <= 0.5
+    # U(0.3, 0.5) over 1280 genomes: mean 0.4, std of the mean 0.2 / sqrt(12 * 1280) = 0.0016
+    assert abs(x.mean() - 0.4) < 0.01
+    default = SwarmEngine(WorldConfig(), make_scenario("scenario1"), 0.5, 64)
+    default.reset(list(range(64)))
+    # same stream, same uniform draws: x = 0.3 + 0.2 u
+    np.testing.assert_allclose(x, 0.3 + 0.2 * default.state.robots[:, GENOME, :], rtol=0, atol=1e-12)
