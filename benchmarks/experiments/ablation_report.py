@@ -27,7 +27,13 @@ from benchmarks.experiments.ablations import (
     mean_half,
     pm,
 )
-from benchmarks.experiments.ablations_more import all_verdicts, churn_finding, churn_numbers, initial_numbers
+from benchmarks.experiments.ablations_more import (
+    SMALL_W,
+    all_verdicts,
+    churn_finding,
+    churn_numbers,
+    initial_numbers,
+)
 from benchmarks.experiments.tables import TABLE1_METRICS, algorithm_order, label, table1
 
 # SPEC.md section 8 as of 2026-12-15 (400 seeds, Scenario 1, w = 0.5, Table 2 sigmas, 60 s,
@@ -188,12 +194,14 @@ def _tables(results: dict[str, Any]) -> dict[str, tuple[list[str], list[list[Any
                          ["final_genome_std", "final_xbar", "mean_total"], ("two_groups_final",))]
         t["affinity"] = (["arm", "runs", "final genome std", "final xbar", "mean total", "two groups"], rows)
     if "abl_initial" in results:
-        n = initial_numbers(results["abl_initial"].df)
-        algs = algorithm_order(results["abl_initial"].df["algorithm"].unique())
-        t["initial"] = (["arm", *[f"{label(a)} mean total" for a in algs], "random walk - best copying EE",
-                         "random walk final xbar"],
-                        [[arm, *[pm(v["means"][a]) for a in algs], pm(v["margin"]), pm(v["xbar"])]
-                         for arm, v in n.items()])
+        df = results["abl_initial"].df
+        algs = algorithm_order(df["algorithm"].unique())
+        rows = []
+        for w_range, text in ((SMALL_W, "w < 0.3"), ((0.3, 1.01), "w >= 0.3")):
+            rows += [[arm, text, *[pm(v["means"][a]) for a in algs], pm(v["margin"]), pm(v["xbar"])]
+                     for arm, v in initial_numbers(df, w_range).items()]
+        t["initial"] = (["arm", "w", *[f"{label(a)} mean total" for a in algs],
+                         "random walk - best copying EE", "random walk final xbar"], rows)
     if "abl_noise" in results:
         from benchmarks.experiments.ablations_more import noise_numbers, paper_ranking
 
@@ -215,13 +223,13 @@ TITLES = {"messages": "1. Messages heard per loop (abl_messages)",
           "mutation": "2. Truncated vs clipped mutation, whole sigma sweep, \"inbox\" (sigma_sweep_clip)",
           "convergence": "3. Convergence definitions, mean over w (abl_convergence)",
           "affinity": "4. Affinity scale and readings of Algorithm 3 line 7 (abl_affinity)",
-          "initial": "5. Initial genome mean vs g's optimum, Scenario 3.1, w >= 0.5 (abl_initial)",
+          "initial": "5. Initial genome mean vs g's optimum, Scenario 3.1 (abl_initial)",
           "noise": "6. Noise level x reconstructed scenario (abl_noise)",
           "churn": "7. Bi-objective EE's group churn in Scenario 2 (abl_biobjective)"}
 # which entries of "Differences from the paper" each verdict speaks to
-MATCH = {"messages": lambda f: f.topic.startswith("Table 1, Bi-objective EE at sigma_exp")
-         and "(inbox" in f.topic,
-         "mutation": lambda f: f.topic.startswith("Table 1, every cell"),
+MATCH = {"messages": lambda f: f.experiment == "sigma_sweep"
+         and f.topic.startswith("Table 1, Bi-objective EE at sigma_exp") and "(inbox" in f.topic,
+         "mutation": lambda f: f.experiment == "sigma_sweep" and f.topic.startswith("Table 1, every cell"),
          "convergence": lambda f: f.topic.startswith("convergence of individual random walk"),
          "affinity": lambda f: f.topic.startswith("EE with affinity bias at w = 0.5"),
          "initial": lambda f: f.experiment == "long_term" and "scenario3_1" in f.topic,

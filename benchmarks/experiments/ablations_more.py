@@ -38,11 +38,16 @@ Z95 = 1.959964
 
 
 # ----------------------------------------------------------------------------- 5. initial mean
-def initial_numbers(df: pd.DataFrame, w_min: float = 0.5) -> dict[str, dict[str, Any]]:
-    """Per arm: mean total per algorithm at w >= w_min (mean over w of the per-w means, with
-    a normal 95% half-width), and random walk's margin over the best copying EE variant."""
+SMALL_W = (0.0, 0.3)  # where the paper has the copying EE variants ahead of random walk (Fig. 12)
+
+
+def initial_numbers(df: pd.DataFrame, w_range: tuple[float, float] = SMALL_W) -> dict[str, dict[str, Any]]:
+    """Per arm: mean total per algorithm at w_range[0] <= w < w_range[1] (mean over w of the
+    per-w means, with a normal 95% half-width), and random walk's margin over the best
+    copying EE variant."""
     out = {}
-    for arm, d in df[df["w"] >= w_min - 1e-9].groupby("arm"):
+    inside = (df["w"] >= w_range[0] - 1e-9) & (df["w"] < w_range[1] - 1e-9)
+    for arm, d in df[inside].groupby("arm"):
         per = {a: [mean_half(g["mean_total"]) for _, g in d[d["algorithm"] == a].groupby("w")]
                for a in d["algorithm"].unique()}
         avg = {a: (float(np.mean([m for m, _ in v])), math.sqrt(sum(h * h for _, h in v)) / len(v))
@@ -68,7 +73,7 @@ def initial_verdict(n: dict[str, dict[str, Any]], eid: str = "abl_initial") -> V
     base = n["uniform"]["margin"]
     moved = [a for a in MOVED_ARMS if a in n]
     drops = [a for a in moved if above(base, n[a]["margin"])]
-    ev = (f"random walk minus the best copying EE variant, mean total at w >= 0.5: U(0, 1) start "
+    ev = (f"random walk minus the best copying EE variant, mean total at w < 0.3: U(0, 1) start "
           f"{pm(base)}; " + "; ".join(f"{MOVED_ARMS[a]} {pm(n[a]['margin'])}" for a in moved)
           + "; random walk's final xbar: " + ", ".join(f"{a} {n[a]['xbar'][0]:.2f}" for a in n) + ".")
     reason = "g's optimum at 0.5 coincides with the mean of U(0, 1) initial genomes"
@@ -78,8 +83,10 @@ def initial_verdict(n: dict[str, dict[str, Any]], eid: str = "abl_initial") -> V
         return Verdict("initial", eid, reason, REFUTED, ev,
                        "random walk keeps its margin wherever the initial mean lies: its win does not "
                        "come from the coincidence")
+    low = min(n[a]["margin"][0] for a in moved)
     return Verdict("initial", eid, reason, OPEN,
-                   ev + f" The margin falls significantly in {len(drops)} of {len(moved)} moved arms.")
+                   ev + f" The margin falls significantly in {len(drops)} of {len(moved)} moved arms; the "
+                        f"smallest is {low:.2f} ({100 * low / base[0]:.0f}% of the U(0, 1) start's).")
 
 
 # ----------------------------------------------------------------------------- 6. noise
@@ -176,6 +183,12 @@ def churn_verdict(n: dict[str, dict[str, Any]], eid: str = "abl_biobjective") ->
                       f"{frac_text(n[a]['collapsed'], n[a]['n'])}" for a in arms) + ".")
     drivers = [a for a in arms if drives(a)]
     reason = "one step of Algorithm 4 (line 38's choice, lines 29-30's flip, line 22's tie rule) drives it"
+    cut = [a for a in arms if a not in drivers and n[a]["group_switches_per_min"][0] <= 0.5 * sw[0]]
+    if cut:
+        ev += (" " + "; ".join(f"{STEP_OF_ARM[a]} halves the churn but {n[a]['collapsed']}/{n[a]['n']} runs "
+                               f"collapse and the mean total is {pm(n[a]['mean_total'])} (SPEC's reading "
+                               f"{pm(p['mean_total'])})" for a in cut)
+               + ": it stops the moves by breaking the split.")
     if drivers:
         return Verdict("churn", eid, reason, CONFIRMED,
                        ev + " Changing " + " or ".join(STEP_OF_ARM[a] for a in drivers)
