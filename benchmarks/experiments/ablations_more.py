@@ -193,7 +193,8 @@ def churn_verdict(n: dict[str, dict[str, Any]], eid: str = "abl_biobjective") ->
         return Verdict("churn", eid, reason, CONFIRMED,
                        ev + " Changing " + " or ".join(STEP_OF_ARM[a] for a in drivers)
                        + " alone at least halves the churn.")
-    return Verdict("churn", eid, reason, OPEN, ev + " No single step's alternative halves the churn.")
+    return Verdict("churn", eid, reason, OPEN,
+                   ev + " No single step's alternative halves the churn and keeps the split.")
 
 
 def churn_finding(n: dict[str, dict[str, Any]], eid: str) -> Any:
