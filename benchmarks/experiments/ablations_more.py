@@ -211,7 +211,8 @@ def churn_finding(n: dict[str, dict[str, Any]], eid: str) -> Any:
     ok = p["k"] >= 0.9 * p["n"] and p["group_tenure_s"][0] >= 30.0
     return Finding(eid, "Bi-objective EE's split in Scenario 2 (Fig. 8)",
                    "the swarm splits into two subgroups that persist, xbar oscillating around 0.8.",
-                   ours, ok, WORDING + "; robots move between the groups (see the ablation verdict that follows)")
+                   ours, ok,
+                   WORDING + "; robots move between the groups (see the ablation verdict that follows)")
 
 
 # ----------------------------------------------------------------------------- all
