@@ -88,9 +88,9 @@ def group_labels(traj: np.ndarray, boundary: float, band: float = TENURE_BAND) -
 
 
 def lasting_switches(labels: np.ndarray, min_dwell: int) -> int:
-    """Label changes of one robot's label sequence after which the new label holds for at
-    least ``min_dwell`` samples (shorter excursions are ignored; a final stretch shorter than
-    that counts only if it ends the sequence after ``min_dwell`` samples, i.e. never)."""
+    """Lasting label changes of one robot's label sequence: a stretch of another label counts
+    as a switch only if it lasts at least ``min_dwell`` samples; shorter excursions (including
+    a short final stretch) are ignored and the robot is taken to stay in its group."""
     change = np.flatnonzero(np.diff(labels)) + 1
     starts = np.concatenate([[0], change])
     lengths = np.diff(np.concatenate([starts, [len(labels)]]))
