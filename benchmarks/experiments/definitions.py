@@ -33,6 +33,12 @@ grid's ``scenario`` / ``algorithm`` is optional; defaults shown)::
 
     [record]
     genome_runs = 0                     # runs per cell whose x_n(t) are kept (Fig. 8/9)
+    derived = []                        # per-run measures (benchmarks.experiments.measures)
+
+    [arms.NAME]                         # optional axis of named world / policy / landscape
+    world = { inbox_capacity = 2 }      # overrides (ablations); cell ids end in /arm=NAME
+    policy = { affinity_scale = 0.1 }
+    landscape = { f = [[0.35, 0.2, 1.0]], g = [[0.65, 0.2, 1.0]] }   # (centre, width, weight)
 
     [figures]                           # output file stem = figure kind (figure_kinds.FIGURE_KINDS)
     fig2_peak_scatter = "peak_scatter"
@@ -56,29 +62,27 @@ import hashlib
 import itertools
 import json
 import math
-import re
 import tomllib
-from dataclasses import asdict, dataclass, field, fields, replace
+from dataclasses import asdict, dataclass, field, replace
 from importlib import resources
 from pathlib import Path
 from typing import Any
 
-from agents.plugins import is_plugin_name
 from agents.registry import POLICIES, SB3_PREFIX
 from agents.rule_based import DEFAULT_SIGMA_EXP
-from benchmarks.experiments.figure_kinds import FIGURE_KINDS
-from swarm_ta_env.config import MESSAGE_MODELS, WorldConfig, check_range
-from swarm_ta_env.scenarios import scenario_names
+from benchmarks.experiments.measures import parse_arms
+from benchmarks.experiments.validation import (
+    GRID_KEYS,
+    ID_RE,
+    SCENARIO_NOISE,
+    TABLE2,
+    validate_definition,
+)
+from swarm_ta_env.config import WorldConfig, check_range
 
-TABLE2 = "table2"
-SCENARIO_NOISE = "scenario"
 SCHEMA_VERSION = 1  # bump when the meaning of a results row changes
-_ID_RE = re.compile(r"^[A-Za-z0-9_-]+$")
 _TOP_KEYS = {"id", "title", "paper", "reproduce", "seeds", "seed_offset", "duration_s", "grid", "world",
-             "policy", "record", "figures", "quick"}
-_GRID_KEYS = ("scenario", "algorithm", "w", "sigma_exp", "comm_range_m", "noise_std",
-              "message_model")
-_WORLD_RESERVED = {"duration_s", "comm_range_m", "message_model"}
+             "policy", "record", "figures", "quick", "arms"}
 
 
 @dataclass(frozen=True)
@@ -102,13 +106,16 @@ class Cell:
     comm_range_m: float
     noise_std: float | str
     message_model: str
+    arm: str = ""
 
     @property
     def cell_id(self) -> str:
         """Readable unique key, e.g.
-        ``scenario1/baseline_ee/w=0.5/sigma=table2/comm=0.5/noise=scenario/inbox``."""
+        ``scenario1/baseline_ee/w=0.5/sigma=table2/comm=0.5/noise=scenario/inbox`` (then
+        ``/arm=NAME`` in a definition with arms)."""
         return (f"{self.scenario}/{self.algorithm}/w={self.w:g}/sigma={_setting_text(self.sigma_exp)}/"
-                f"comm={self.comm_range_m:g}/noise={_setting_text(self.noise_std)}/{self.message_model}")
+                f"comm={self.comm_range_m:g}/noise={_setting_text(self.noise_std)}/{self.message_model}"
+                + (f"/arm={self.arm}" if self.arm else ""))
 
     @property
     def resolved_sigma_exp(self) -> float | None:
@@ -151,9 +158,11 @@ class ExperimentDefinition:
     quick: QuickSettings = field(default_factory=QuickSettings)
     w_range: tuple[float, float, float] | None = None
     variant: str = "full"
+    arms: tuple[tuple[str, str], ...] = ()  # (name, canonical JSON of its table), in order
+    derived: tuple[str, ...] = ()
 
     def __post_init__(self) -> None:
-        _validate(self)
+        validate_definition(self)
         for k in ("w", "comm_range_m"):
             object.__setattr__(self, k, tuple(float(v) for v in getattr(self, k)))
         for k, keep in (("sigma_exp", TABLE2), ("noise_std", SCENARIO_NOISE)):
@@ -163,8 +172,12 @@ class ExperimentDefinition:
     # ----- grid
     def cells(self) -> list[Cell]:
         """Every cell in canonical order (the product of the axes, scenario outermost)."""
-        axes = [getattr(self, k) for k in _GRID_KEYS]
+        axes = [getattr(self, k) for k in GRID_KEYS] + [[a for a, _ in self.arms] or [""]]
         return [Cell(i, *combo) for i, combo in enumerate(itertools.product(*axes))]
+
+    def arm_table(self, arm: str) -> dict[str, Any]:
+        """The overrides of an arm (``{}`` for the no-arm cell)."""
+        return json.loads(dict(self.arms)[arm]) if arm else {}
 
     @property
     def seed_list(self) -> list[int]:
@@ -178,14 +191,16 @@ class ExperimentDefinition:
 
     def world_config(self, cell: Cell) -> WorldConfig:
         """The world of a cell (definition's world overrides, duration, range, messages)."""
-        return WorldConfig(**dict(self.world), duration_s=self.duration_s,
-                           comm_range_m=cell.comm_range_m, message_model=cell.message_model)
+        return WorldConfig(**{**dict(self.world), **self.arm_table(cell.arm).get("world", {})},
+                           duration_s=self.duration_s, comm_range_m=cell.comm_range_m,
+                           message_model=cell.message_model)
 
     def policy_kwargs(self, cell: Cell) -> dict[str, Any]:
         """Options passed to make_policy for a cell (none for learned policies)."""
         if cell.algorithm.startswith(SB3_PREFIX) or cell.algorithm not in POLICIES:
             return {}  # learned policies and plug-ins are built with no options
-        return {**dict(self.policy), "sigma_exp": cell.resolved_sigma_exp}
+        return {**dict(self.policy), **self.arm_table(cell.arm).get("policy", {}),
+                "sigma_exp": cell.resolved_sigma_exp}
 
     # ----- variants, identity
     def quick_variant(self) -> ExperimentDefinition:
@@ -209,6 +224,9 @@ class ExperimentDefinition:
         """Every field that changes the results table (what :meth:`hash` covers)."""
         d = {k: v for k, v in asdict(self).items() if k not in ("title", "paper", "figures", "quick")}
         d["schema_version"] = SCHEMA_VERSION
+        for k in ("arms", "derived"):  # absent when unused: older definitions keep their hash
+            if not d[k]:
+                del d[k]
         return json.loads(json.dumps(d))
 
     def hash(self) -> str:
@@ -232,11 +250,13 @@ def expand_range(start: float, stop: float, step: float) -> tuple[float, ...]:
 def from_dict(d: dict[str, Any]) -> ExperimentDefinition:
     """Rebuild a definition from :meth:`ExperimentDefinition.to_dict` output."""
     kw = dict(d)
-    for k in (*_GRID_KEYS,):
+    for k in (*GRID_KEYS,):
         kw[k] = tuple(kw[k])
     kw["world"] = tuple(tuple(p) for p in kw.get("world", ()))
     kw["policy"] = tuple(tuple(p) for p in kw.get("policy", ()))
     kw["figures"] = tuple(tuple(p) for p in kw.get("figures", ()))
+    kw["arms"] = tuple(tuple(p) for p in kw.get("arms", ()))
+    kw["derived"] = tuple(kw.get("derived", ()))
     kw["quick"] = QuickSettings(**kw.get("quick", {}))
     if kw.get("w_range") is not None:
         kw["w_range"] = tuple(kw["w_range"])
@@ -249,9 +269,9 @@ def parse_definition(data: dict[str, Any], source: str = "definition") -> Experi
     if unknown:
         raise ValueError(f"{source}: unknown keys {sorted(unknown)}; allowed: {sorted(_TOP_KEYS)}")
     grid = dict(data.get("grid", {}))
-    bad = set(grid) - set(_GRID_KEYS)
+    bad = set(grid) - set(GRID_KEYS)
     if bad:
-        raise ValueError(f"{source}: unknown grid axes {sorted(bad)}; allowed: {list(_GRID_KEYS)}")
+        raise ValueError(f"{source}: unknown grid axes {sorted(bad)}; allowed: {list(GRID_KEYS)}")
     for k in ("id",):
         if k not in data:
             raise ValueError(f"{source}: missing key {k!r}")
@@ -275,6 +295,7 @@ def parse_definition(data: dict[str, Any], source: str = "definition") -> Experi
     kw["world"] = tuple(sorted(dict(data.get("world", {})).items()))
     kw["policy"] = tuple(sorted(dict(data.get("policy", {})).items()))
     kw["genome_runs"] = dict(data.get("record", {})).get("genome_runs", 0)
+    kw["arms"], kw["derived"] = parse_arms(data, source)
     kw["figures"] = tuple((str(k), str(v)) for k, v in dict(data.get("figures", {})).items())
     try:
         kw["quick"] = QuickSettings(**dict(data.get("quick", {})))
@@ -332,7 +353,7 @@ def shipped_ids() -> list[str]:
 
 def _definition_text(id_or_path: str | Path) -> tuple[str, str]:
     name = str(id_or_path)
-    if _ID_RE.match(name) and name in shipped_ids():
+    if ID_RE.match(name) and name in shipped_ids():
         return resources.files("benchmarks.experiments").joinpath(f"defs/{name}.toml").read_text(), name
     path = Path(name)
     if not path.is_file():
@@ -344,60 +365,3 @@ def _definition_text(id_or_path: str | Path) -> tuple[str, str]:
 def builtin_definitions() -> list[ExperimentDefinition]:
     """The experiments of ``swarm-ta reproduce`` (SPEC section 7), in order."""
     return [load_definition(i) for i in EXPERIMENT_IDS]
-
-
-def _validate(d: ExperimentDefinition) -> None:
-    if not isinstance(d.id, str) or not _ID_RE.match(d.id):
-        raise ValueError(f"id must match [A-Za-z0-9_-]+, got {d.id!r}")
-    check_range("seeds", d.seeds, 1, integer=True)
-    check_range("seed_offset", d.seed_offset, 0, integer=True)
-    check_range("duration_s", d.duration_s, 0, lo_open=True)
-    check_range("record.genome_runs", d.genome_runs, 0, d.seeds, integer=True)
-    known_scen = scenario_names()
-    for s in d.scenario:
-        if s not in known_scen:
-            raise ValueError(f"grid.scenario: unknown scenario {s!r}; known: {', '.join(known_scen)}")
-    for a in d.algorithm:
-        if not isinstance(a, str) or not (a in POLICIES or a.startswith(SB3_PREFIX)
-                                          or is_plugin_name(a)):
-            raise ValueError(f"grid.algorithm: unknown algorithm {a!r}; known: "
-                             f"{', '.join(POLICIES)}, sb3:MODEL.zip, package.module:factory, "
-                             "or a swarm_ta.policies entry-point name")
-        if a not in POLICIES and any(s != TABLE2 for s in d.sigma_exp):
-            raise ValueError(f"grid.algorithm {a!r} is a learned policy or plug-in: it takes no "
-                             "sigma_exp; use sigma_exp = [\"table2\"] or a separate definition")
-    for w in d.w:
-        check_range("grid.w", w, 0.0, 1.0)
-    for s in d.sigma_exp:
-        if s != TABLE2:
-            check_range("grid.sigma_exp (or \"table2\")", s, 0.0, 1.0, lo_open=True)
-    for c in d.comm_range_m:
-        check_range("grid.comm_range_m", c, 0.0)
-    for n in d.noise_std:
-        if n != SCENARIO_NOISE:
-            check_range("grid.noise_std (or \"scenario\")", n, 0.0)
-    for m in d.message_model:
-        if m not in MESSAGE_MODELS:
-            raise ValueError(f"grid.message_model must be one of {MESSAGE_MODELS}, got {m!r}")
-    for k in _GRID_KEYS:
-        vals = getattr(d, k)
-        if len(set(vals)) != len(vals):
-            raise ValueError(f"grid.{k} has repeated values: {list(vals)}")
-    world = dict(d.world)
-    reserved = _WORLD_RESERVED & set(world)
-    if reserved:
-        raise ValueError(f"[world] may not set {sorted(reserved)}: use duration_s and the grid axes")
-    allowed = {f.name for f in fields(WorldConfig)}
-    if set(world) - allowed:
-        raise ValueError(f"[world]: unknown fields {sorted(set(world) - allowed)}; "
-                         f"allowed: {sorted(allowed)}")
-    WorldConfig(**world, duration_s=d.duration_s)  # validates the values
-    for name, kind in d.figures:
-        if kind not in FIGURE_KINDS:
-            raise ValueError(f"figures.{name}: unknown figure kind {kind!r}; "
-                             f"known: {', '.join(FIGURE_KINDS)}")
-    check_range("quick.seeds", d.quick.seeds, 1, integer=True)
-    check_range("quick.w_step", d.quick.w_step, 0, 1, lo_open=True)
-    check_range("quick.duration_s", d.quick.duration_s, 0, lo_open=True)
-    if d.variant not in ("full", "quick"):
-        raise ValueError(f"variant must be 'full' or 'quick', got {d.variant!r}")
