@@ -18,13 +18,10 @@ from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
-from numba import njit, prange
 
 from agents.base import LoopView, Policy
 from agents.registry import make_policy
-from agents.rule_based import RuleBasedPolicy, act_env
-from swarm_ta_env import kernels as K
-from swarm_ta_env import layout as L
+from agents.rule_based import RuleBasedPolicy
 from swarm_ta_env.config import WorldConfig, check_choice, check_range
 from swarm_ta_env.engine import SwarmEngine
 from swarm_ta_env.metrics import METRIC_NAMES
@@ -34,37 +31,12 @@ PATHS = ("auto", "fused", "engine", "pettingzoo")
 SUMMARY_METRICS = (*METRIC_NAMES, "optimality_gap")
 
 
-@njit(cache=True, parallel=True)
-def _fused_episode(robots, P, tick0, n_ticks, fires, rng, cell_start, cell_items, cell_of,
-                   inbox_n, inbox_src, inbox_msg, last_bcast, has_bcast, buf, ftab, gtab, metrics,
-                   series, traj, prm, ps, prng, out):
-    for b in prange(robots.shape[0]):
-        # per-environment views, taken once per episode rather than once per tick
-        R, fb, rb, ps_b, prng_b = robots[b], fires[b], rng[b], ps[b], prng[b]
-        cs_b, ci_b, co_b, buf_b = cell_start[b], cell_items[b], cell_of[b], buf[b]
-        in_b, src_b, msg_b = inbox_n[b], inbox_src[b], inbox_msg[b]
-        lb_b, hb_b, m_b, s_b, t_b = last_bcast[b], has_bcast[b], metrics[b], series[b], traj[b]
-        ox, oy, orho = out[b, 0], out[b, 1], out[b, 2]
-        gx, pi, my, mr = R[L.GENOME], R[L.PI], R[L.MSG_Y], R[L.MSG_RHO]
-        for k in range(tick0, n_ticks):
-            K.begin_tick_env(R, P, k, fb, rb, cs_b, ci_b, co_b, in_b, src_b, msg_b, lb_b, hb_b,
-                             buf_b, ftab, gtab, True, m_b)
-            act_env(prm, fb, gx, pi, my, mr, in_b, msg_b, ps_b, prng_b, ox, oy, orho)
-            K.apply_env(R, fb, ox, oy, orho, in_b, ftab, True)
-            K.record_env(R, P, gtab, True, 0.0, k + 1, m_b, s_b, t_b)
-
-
-def run_fused(engine: SwarmEngine, policy: RuleBasedPolicy) -> None:
-    """Run a reset engine and policy to the end of the episode in one compiled kernel."""
+def run_fused(engine: SwarmEngine, policy: RuleBasedPolicy, until: int | None = None) -> None:
+    """Run a reset engine and policy up to tick ``until`` (default: the episode's end) in one
+    compiled kernel (:meth:`SwarmEngine.run`)."""
     if not engine.compiled:
         raise ValueError("the fused path needs a scenario whose f and g are GaussianMixture objects")
-    s = engine.state
-    out = np.zeros((engine.n_envs, 3, engine.n_robots))
-    _fused_episode(s.robots, engine.params, engine.tick, engine.n_ticks, s.fires, s.rng,
-                   s.cell_start, s.cell_items, s.cell_of, s.inbox_n, s.inbox_src, s.inbox_msg,
-                   s.last_bcast, s.has_bcast, s.buf, engine.ftab, engine.gtab, s.metrics, s.series,
-                   s.traj, policy.params, policy.state, policy.rng, out)
-    engine.mark_ticks_run(engine.n_ticks)
+    engine.run(policy.compiled(), until)
 
 
 def run_engine(engine: SwarmEngine, policy: Policy) -> None:

@@ -24,6 +24,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Sequence
+from typing import NamedTuple
 
 import numpy as np
 from numba import njit, prange
@@ -32,6 +33,7 @@ from agents.base import LoopView, Policy
 from swarm_ta_env import layout as L
 from swarm_ta_env.config import check_choice, check_range
 from swarm_ta_env.rng import randint, seed_states, truncated_normal, uniform_open
+from swarm_ta_env.ticks import register_policy
 
 # policy codes (one explicit table, see CODES)
 STATIC, RANDOM, IRW, BASELINE_EE, AFFINITY_EE, BIOBJECTIVE_EE = 0, 1, 2, 3, 4, 5
@@ -197,6 +199,31 @@ def act_one(prm, fires, x, pi, y, rho, inbox_n, inbox, ps, rng, out_x, out_y, ou
             out_x[0], out_y[0], out_rho[0])
 
 
+class RuleRecord(NamedTuple):
+    """A :class:`RuleBasedPolicy` as a compiled policy of :mod:`swarm_ta_env.ticks`: its
+    parameters prm[N_PR], state ps[B, N_PS, N] and streams rng[B, 4] (per environment:
+    ps[b], rng[b])."""
+
+    prm: np.ndarray
+    ps: np.ndarray
+    rng: np.ndarray
+
+
+@njit(cache=True)
+def _rule_env(pol, b):
+    return RuleRecord(pol.prm, pol.ps[b], pol.rng[b])
+
+
+@njit(cache=True)
+def _rule_act(pol, s, tick, out):
+    r = s.robots
+    act_env(pol.prm, s.fires, r.genome, r.pi, r.msg_y, r.msg_rho, s.inbox.count, s.inbox.msg,
+            pol.ps, pol.rng, out[0], out[1], out[2])
+
+
+register_policy(RuleRecord, _rule_env, _rule_act)
+
+
 @njit(cache=True, parallel=True)
 def reset_batch(ps):
     for b in prange(ps.shape[0]):
@@ -256,6 +283,11 @@ class RuleBasedPolicy(Policy):
                     view.inbox_count, view.inbox_messages, self.state, self.rng, out_x, out_y,
                     out_rho)
         return out_x, out_y, out_rho
+
+    def compiled(self) -> RuleRecord:
+        """This policy as a compiled policy record for :meth:`swarm_ta_env.SwarmEngine.run`
+        (views of its arrays: running it advances this policy's state)."""
+        return RuleRecord(self.params, self.state, self.rng)
 
     def describe(self) -> dict[str, object]:
         """Parameters for results tables."""

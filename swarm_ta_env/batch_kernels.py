@@ -1,6 +1,11 @@
 """Batch entry points of the compiled dynamics: the per-environment functions of
-:mod:`swarm_ta_env.kernels` run over B environments, in parallel (``*_batch``, ``prange`` over
-environments, which share nothing) or serially for a batch of one (``*_one``).
+:mod:`swarm_ta_env.kernels` and :func:`swarm_ta_env.ticks.run_ticks` run over the B
+environments of a batch. Python passes the batch as ``*arrays`` (the arrays of
+:class:`swarm_ta_env.state.BatchArrays`, in order); each kernel names them again and cuts out
+environment b's records. A batch of one runs serially inside the same kernel (a parallel launch
+wakes every worker thread, which costs more than a tick of one environment); larger batches
+run environments in parallel (``prange``; environments share nothing). Each environment's
+clock is ``ticks[b]`` (completed ticks).
 """
 
 from __future__ import annotations
@@ -8,102 +13,133 @@ from __future__ import annotations
 from numba import njit, prange
 
 from swarm_ta_env import layout as L
-from swarm_ta_env.kernels import (
-    apply_env,
-    begin_tick_env,
-    broadcast_env,
-    record_env,
-    start_env,
-)
-
-
-@njit(cache=True, parallel=True)
-def reset_batch(robots, P, rng, cell_start, cell_items, cell_of, inbox_n, has_bcast, metrics,
-                ftab, compiled):
-    for b in prange(robots.shape[0]):
-        start_env(robots[b], P, rng[b], cell_start[b], cell_items[b], cell_of[b], inbox_n[b],
-                  has_bcast[b], metrics[b], ftab, compiled)
-
-
-@njit(cache=True, parallel=True)
-def begin_tick_batch(robots, P, tick, fires, rng, cell_start, cell_items, cell_of, inbox_n,
-                     inbox_src, inbox_msg, last_bcast, has_bcast, buf, ftab, gtab, compiled,
-                     metrics):
-    for b in prange(robots.shape[0]):
-        begin_tick_env(robots[b], P, tick, fires[b], rng[b], cell_start[b], cell_items[b],
-                       cell_of[b], inbox_n[b], inbox_src[b], inbox_msg[b], last_bcast[b],
-                       has_bcast[b], buf[b], ftab, gtab, compiled, metrics[b])
-
-
-@njit(cache=True, parallel=True)
-def broadcast_batch(robots, P, fires, cell_start, cell_items, inbox_n, inbox_src, inbox_msg,
-                    last_bcast, has_bcast, buf, metrics):
-    for b in prange(robots.shape[0]):
-        metrics[b, L.MT_OVERFLOW] += broadcast_env(robots[b], P, cell_start[b], cell_items[b],
-                                                   fires[b], inbox_n[b], inbox_src[b],
-                                                   inbox_msg[b], last_bcast[b], has_bcast[b], buf[b])
-
-
-@njit(cache=True, parallel=True)
-def apply_batch(robots, fires, new_x, new_y, new_rho, inbox_n, ftab, compiled):
-    for b in prange(robots.shape[0]):
-        apply_env(robots[b], fires[b], new_x[b], new_y[b], new_rho[b], inbox_n[b], ftab, compiled)
-
-
-@njit(cache=True, parallel=True)
-def end_tick_batch(robots, P, fires, new_x, new_y, new_rho, inbox_n, ftab, gtab, col, metrics,
-                   series, traj):
-    """apply + record (compiled landscapes) in one launch."""
-    for b in prange(robots.shape[0]):
-        apply_env(robots[b], fires[b], new_x[b], new_y[b], new_rho[b], inbox_n[b], ftab, True)
-        record_env(robots[b], P, gtab, True, 0.0, col, metrics[b], series[b], traj[b])
-
-
-@njit(cache=True, parallel=True)
-def record_batch(robots, P, gtab, compiled, g_values, col, metrics, series, traj):
-    for b in prange(robots.shape[0]):
-        record_env(robots[b], P, gtab, compiled, g_values[b], col, metrics[b], series[b], traj[b])
-
-
-# Serial twins for a batch of one (the PettingZoo env, animations): a parallel launch wakes
-# every worker thread each call, which costs more than a tick of one environment.
+from swarm_ta_env.kernels import apply_env, begin_tick_env, broadcast_env, end_tick_env, record_env, start_env
+from swarm_ta_env.state import BatchArrays, env_of, landscape_of, params_of
+from swarm_ta_env.ticks import policy_env, run_ticks
 
 
 @njit(cache=True)
-def reset_one(robots, P, rng, cell_start, cell_items, cell_of, inbox_n, has_bcast, metrics, ftab,
-              compiled):
-    start_env(robots[0], P, rng[0], cell_start[0], cell_items[0], cell_of[0], inbox_n[0],
-              has_bcast[0], metrics[0], ftab, compiled)
+def _start(arrays, b, compiled):
+    st = BatchArrays(*arrays)
+    start_env(env_of(st, b), params_of(st.params[b]), landscape_of(st, b, compiled))
+
+
+@njit(cache=True, parallel=True)
+def reset_batch(envs, compiled, *arrays):
+    """Start new episodes in environments ``envs`` (int64 indices; their rng already seeded)."""
+    n = envs.shape[0]
+    if n == 1:
+        _start(arrays, envs[0], compiled)
+    else:
+        for a in prange(n):
+            _start(arrays, envs[a], compiled)
 
 
 @njit(cache=True)
-def begin_tick_one(robots, P, tick, fires, rng, cell_start, cell_items, cell_of, inbox_n,
-                   inbox_src, inbox_msg, last_bcast, has_bcast, buf, ftab, gtab, compiled, metrics):
-    begin_tick_env(robots[0], P, tick, fires[0], rng[0], cell_start[0], cell_items[0], cell_of[0],
-                   inbox_n[0], inbox_src[0], inbox_msg[0], last_bcast[0], has_bcast[0], buf[0],
-                   ftab, gtab, compiled, metrics[0])
+def _begin(arrays, b, compiled):
+    st = BatchArrays(*arrays)
+    begin_tick_env(env_of(st, b), params_of(st.params[b]), landscape_of(st, b, compiled),
+                   st.ticks[b])
+
+
+@njit(cache=True, parallel=True)
+def begin_tick_batch(envs, compiled, *arrays):
+    """Steps 1-4 of the next tick in environments ``envs``."""
+    n = envs.shape[0]
+    if n == 1:
+        _begin(arrays, envs[0], compiled)
+    else:
+        for a in prange(n):
+            _begin(arrays, envs[a], compiled)
 
 
 @njit(cache=True)
-def broadcast_one(robots, P, fires, cell_start, cell_items, inbox_n, inbox_src, inbox_msg,
-                  last_bcast, has_bcast, buf, metrics):
-    metrics[0, L.MT_OVERFLOW] += broadcast_env(robots[0], P, cell_start[0], cell_items[0], fires[0],
-                                               inbox_n[0], inbox_src[0], inbox_msg[0],
-                                               last_bcast[0], has_bcast[0], buf[0])
+def _broadcast(arrays, b):
+    st = BatchArrays(*arrays)
+    st.metrics[b, L.MT_OVERFLOW] += broadcast_env(env_of(st, b), params_of(st.params[b]))
+
+
+@njit(cache=True, parallel=True)
+def broadcast_batch(envs, *arrays):
+    """Step 4b (broadcast, deliver) in environments ``envs`` (landscapes that are not compiled)."""
+    n = envs.shape[0]
+    if n == 1:
+        _broadcast(arrays, envs[0])
+    else:
+        for a in prange(n):
+            _broadcast(arrays, envs[a])
 
 
 @njit(cache=True)
-def apply_one(robots, fires, new_x, new_y, new_rho, inbox_n, ftab, compiled):
-    apply_env(robots[0], fires[0], new_x[0], new_y[0], new_rho[0], inbox_n[0], ftab, compiled)
+def _apply(arrays, b, compiled, new_x, new_y, new_rho):
+    st = BatchArrays(*arrays)
+    apply_env(env_of(st, b), landscape_of(st, b, compiled), new_x[b], new_y[b], new_rho[b])
+
+
+@njit(cache=True, parallel=True)
+def apply_batch(envs, compiled, new_x, new_y, new_rho, *arrays):
+    """Step 6a in environments ``envs`` (float64[B, N] actions)."""
+    n = envs.shape[0]
+    if n == 1:
+        _apply(arrays, envs[0], compiled, new_x, new_y, new_rho)
+    else:
+        for a in prange(n):
+            _apply(arrays, envs[a], compiled, new_x, new_y, new_rho)
 
 
 @njit(cache=True)
-def end_tick_one(robots, P, fires, new_x, new_y, new_rho, inbox_n, ftab, gtab, col, metrics,
-                 series, traj):
-    apply_env(robots[0], fires[0], new_x[0], new_y[0], new_rho[0], inbox_n[0], ftab, True)
-    record_env(robots[0], P, gtab, True, 0.0, col, metrics[0], series[0], traj[0])
+def _record(arrays, b, compiled, g_values):
+    st = BatchArrays(*arrays)
+    record_env(env_of(st, b), params_of(st.params[b]), landscape_of(st, b, compiled), g_values[b],
+               st.ticks[b])
+
+
+@njit(cache=True, parallel=True)
+def record_batch(envs, compiled, g_values, *arrays):
+    """Step 6b at column ticks[b] in environments ``envs`` (``g_values[b]``: g(xbar) when the
+    landscape is not compiled)."""
+    n = envs.shape[0]
+    if n == 1:
+        _record(arrays, envs[0], compiled, g_values)
+    else:
+        for a in prange(n):
+            _record(arrays, envs[a], compiled, g_values)
 
 
 @njit(cache=True)
-def record_one(robots, P, gtab, compiled, g_values, col, metrics, series, traj):
-    record_env(robots[0], P, gtab, compiled, g_values[0], col, metrics[0], series[0], traj[0])
+def _end(arrays, b, new_x, new_y, new_rho):
+    st = BatchArrays(*arrays)
+    end_tick_env(env_of(st, b), params_of(st.params[b]), landscape_of(st, b, True), new_x[b],
+                 new_y[b], new_rho[b], st.ticks[b])
+    st.ticks[b] += 1
+
+
+@njit(cache=True, parallel=True)
+def end_tick_batch(envs, new_x, new_y, new_rho, *arrays):
+    """Step 6 (apply + record, compiled landscapes) in environments ``envs``; ticks[b] += 1."""
+    n = envs.shape[0]
+    if n == 1:
+        _end(arrays, envs[0], new_x, new_y, new_rho)
+    else:
+        for a in prange(n):
+            _end(arrays, envs[a], new_x, new_y, new_rho)
+
+
+@njit(cache=True)
+def _run(arrays, b, pol, stop, out):
+    st = BatchArrays(*arrays)
+    run_ticks(env_of(st, b), params_of(st.params[b]), landscape_of(st, b, True), st.ticks[b], stop,
+              policy_env(pol, b), out[b])
+    st.ticks[b] = max(st.ticks[b], stop)
+
+
+@njit(cache=True, parallel=True)
+def run_batch(envs, pol, stop, out, *arrays):
+    """Whole ticks up to ``stop`` in environments ``envs`` with compiled policy ``pol``
+    (compiled landscapes); ``out`` is float64[B, 3, N] action scratch."""
+    n = envs.shape[0]
+    if n == 1:
+        _run(arrays, envs[0], pol, stop, out)
+    else:
+        for a in prange(n):
+            _run(arrays, envs[a], pol, stop, out)

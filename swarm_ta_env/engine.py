@@ -1,7 +1,8 @@
 """The batched engine: B independent environments of N robots, stepped tick by tick.
 
-:class:`SwarmEngine` owns the packed state arrays (:class:`EngineState`) and drives the
-compiled kernels of :mod:`swarm_ta_env.kernels`. A tick is split where the controller acts::
+:class:`SwarmEngine` owns the state arrays (:class:`EngineState`, named per environment by
+:mod:`swarm_ta_env.state`) and drives the compiled kernels. A tick is split where the
+controller acts::
 
     engine.reset(seeds)                    # one seed per environment
     while not engine.done:
@@ -10,63 +11,58 @@ compiled kernels of :mod:`swarm_ta_env.kernels`. A tick is split where the contr
         engine.end_tick(x, y, rho)         # float[B, N]; only the firing entries are read
     results = engine.episode_metrics()
 
-Every adapter (PettingZoo, SB3, the rule-based runner) is a thin layer on these calls.
+or, for a compiled policy (:mod:`swarm_ta_env.ticks`), whole ticks in one kernel:
+``engine.run(policy_record)``. Every adapter (PettingZoo, SB3, the rule-based runner) is a
+thin layer on these calls.
 """
 
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, fields
 from typing import Any
 
 import numpy as np
 
-from swarm_ta_env import batch_kernels as K
+from swarm_ta_env import batch_kernels as BK
 from swarm_ta_env import layout as L
 from swarm_ta_env.config import WorldConfig, check_range
 from swarm_ta_env.metrics import episode_metrics
 from swarm_ta_env.rng import seed_states
 from swarm_ta_env.scenarios import GaussianMixture, Scenario, make_scenario
+from swarm_ta_env.state import Params, params_row
 
 _EMPTY_TABLE = np.zeros((1, 3), dtype=np.float64)
 
 
 def build_params(world: WorldConfig, scenario: Scenario, w: float) -> np.ndarray:
-    """The float64 parameter vector the kernels read (indices in :mod:`layout`)."""
-    P = np.zeros(L.N_PARAMS, dtype=np.float64)
-    P[L.P_SIDE] = world.arena_side_m
-    P[L.P_SPEED] = world.speed_m_s
-    P[L.P_OMEGA] = world.turn_rate_rad_s
-    P[L.P_SENSE_R] = world.sense_range_m
-    P[L.P_SENSE_COS] = math.cos(math.radians(world.sense_half_angle_deg))
-    P[L.P_FWD_MEAN] = world.forward_mean_s
-    P[L.P_TURN_MAX] = world.turn_max_s
-    P[L.P_COMM_R] = world.comm_range_m
-    P[L.P_DT] = world.dt_s
-    P[L.P_LOOP_MEAN] = world.loop_mean_s
-    P[L.P_SYNC] = 1.0 if world.control == "sync" else 0.0
-    P[L.P_PERIOD_TICKS] = world.control_period_ticks
-    P[L.P_SNAPSHOT] = 1.0 if world.message_model == "snapshot" else 0.0
-    P[L.P_NOISE] = scenario.noise_std
-    P[L.P_W] = w
+    """The float64 row of :class:`swarm_ta_env.state.Params` the kernels read."""
     reach = max(world.comm_range_m, world.sense_range_m)
     max_cells = 2 * math.ceil(math.sqrt(world.n_robots)) + 1
     ncx = max_cells if reach <= 0 else int(min(max(1, math.floor(world.arena_side_m / reach)), max_cells))
-    P[L.P_NCX] = ncx
-    P[L.P_CELL_W] = world.arena_side_m / ncx
-    return P
+    return params_row(Params(
+        side=world.arena_side_m, speed=world.speed_m_s, omega=world.turn_rate_rad_s,
+        sense_r=world.sense_range_m, sense_cos=math.cos(math.radians(world.sense_half_angle_deg)),
+        fwd_mean=world.forward_mean_s, turn_max=world.turn_max_s, comm_r=world.comm_range_m,
+        dt=world.dt_s, loop_mean=world.loop_mean_s, sync=world.control == "sync",
+        period_ticks=world.control_period_ticks, snapshot=world.message_model == "snapshot",
+        noise=scenario.noise_std, w=w, cell_w=world.arena_side_m / ncx, ncx=ncx))
 
 
 @dataclass
 class EngineState:
-    """All arrays of a batch (B environments, N robots, C inbox slots, T = ticks + 1).
+    """All arrays of a batch (B environments, N robots, C inbox slots, T = ticks + 1), in the
+    order of :class:`swarm_ta_env.state.BatchArrays` (the kernels' names for them).
 
-    robots: float64[B, N_FIELDS, N], fields named in :mod:`layout`; fires: bool[B, N];
-    rng: uint64[B, 4] engine streams; inbox_n: int32[B, N] messages held (M);
-    inbox_src: int32[B, N, C] sender of each slot; inbox_msg: float64[B, N, C, 4] (x, Pi, y, rho);
-    last_bcast: float64[B, N, 4]; has_bcast: bool[B, N]; metrics: float64[B, N_METRICS];
-    series: float64[B, S, T] (F, and L, G, xbar when recorded); traj: float64[B, T or 0, N];
-    cell_start / cell_items / cell_of / buf: neighbour-grid scratch.
+    robots: float64[B, N_FIELDS, N], environment b's fields are the rows of robots[b]
+    (:class:`swarm_ta_env.state.Robots` names them; row order in :mod:`layout`);
+    fires: bool[B, N]; rng: uint64[B, 4] engine streams; inbox_n: int32[B, N] messages held
+    (M); inbox_src: int32[B, N, C] sender of each slot; inbox_msg: float64[B, N, C, 4]
+    (x, Pi, y, rho); last_bcast: float64[B, N, 4]; has_bcast: bool[B, N];
+    metrics: float64[B, N_METRICS]; series: float64[B, S, T] (F, and L, G, xbar when
+    recorded); traj: float64[B, T or 0, N]; ticks: int64[B] ticks completed per environment;
+    params: float64[B, N_PARAMS] rows of Params; ftab / gtab: float64[B, K, 3] landscape
+    tables; cell_start / cell_items / cell_of / buf: neighbour-grid scratch.
     """
 
     robots: np.ndarray
@@ -84,10 +80,15 @@ class EngineState:
     metrics: np.ndarray
     series: np.ndarray
     traj: np.ndarray
+    ticks: np.ndarray
+    params: np.ndarray
+    ftab: np.ndarray
+    gtab: np.ndarray
 
     @classmethod
     def allocate(cls, n_envs: int, world: WorldConfig, ncell: int, n_cols: int,
-                 record_series: bool, record_genomes: bool) -> EngineState:
+                 record_series: bool, record_genomes: bool, params: np.ndarray,
+                 ftab: np.ndarray, gtab: np.ndarray) -> EngineState:
         B, N, C = n_envs, world.n_robots, world.resolved_inbox_capacity
         return cls(
             robots=np.zeros((B, L.N_FIELDS, N)),
@@ -105,7 +106,15 @@ class EngineState:
             metrics=np.zeros((B, L.N_METRICS)),
             series=np.zeros((B, 4 if record_series else 1, n_cols)),
             traj=np.zeros((B, n_cols if record_genomes else 0, N)),
+            ticks=np.zeros(B, dtype=np.int64),
+            params=np.ascontiguousarray(np.tile(params, (B, 1))),
+            ftab=np.ascontiguousarray(np.tile(ftab, (B, 1, 1))),
+            gtab=np.ascontiguousarray(np.tile(gtab, (B, 1, 1))),
         )
+
+    def arrays(self) -> tuple[np.ndarray, ...]:
+        """The arrays in :class:`BatchArrays` order, as the kernels take them (``*arrays``)."""
+        return tuple(getattr(self, f.name) for f in fields(self))
 
 
 class SwarmEngine:
@@ -133,23 +142,18 @@ class SwarmEngine:
         self.n_envs = int(n_envs)
         self.n_robots = self.world.n_robots
         self.n_ticks = self.world.n_ticks
-        self.params = build_params(self.world, self.scenario, self.w)
         self.compiled = self.scenario.compiled
         f, g = self.scenario.f, self.scenario.g
-        self.ftab = f.table if isinstance(f, GaussianMixture) else _EMPTY_TABLE
-        self.gtab = g.table if isinstance(g, GaussianMixture) else _EMPTY_TABLE
-        ncx = int(self.params[L.P_NCX])
-        self.state = EngineState.allocate(self.n_envs, self.world, ncx * ncx, self.n_ticks + 1,
-                                          record_series, record_genomes)
+        params = build_params(self.world, self.scenario, self.w)
+        ncx = int(params[Params._fields.index("ncx")])
+        self.state = EngineState.allocate(
+            self.n_envs, self.world, ncx * ncx, self.n_ticks + 1, record_series, record_genomes,
+            params, f.table if isinstance(f, GaussianMixture) else _EMPTY_TABLE,
+            g.table if isinstance(g, GaussianMixture) else _EMPTY_TABLE)
+        self._args = self.state.arrays()
+        self._all = np.arange(self.n_envs, dtype=np.int64)
         self._g_buf = np.zeros(self.n_envs)
-        one = self.n_envs == 1  # serial kernels: a parallel launch costs more than one env's tick
-        self._reset_k = K.reset_one if one else K.reset_batch
-        self._begin_k = K.begin_tick_one if one else K.begin_tick_batch
-        self._broadcast_k = K.broadcast_one if one else K.broadcast_batch
-        self._apply_k = K.apply_one if one else K.apply_batch
-        self._record_k = K.record_one if one else K.record_batch
-        self._end_k = K.end_tick_one if one else K.end_tick_batch
-        self.tick = 0
+        self._out = np.zeros((self.n_envs, 3, self.n_robots))
         self.seeds: list[int] = []
         self._in_tick = False
         self._ready = False
@@ -163,13 +167,12 @@ class SwarmEngine:
         s = self.state
         s.rng[:], _ = seed_states(seeds)
         self.seeds = seeds
-        self._reset_k(s.robots, self.params, s.rng, s.cell_start, s.cell_items, s.cell_of,
-                      s.inbox_n, s.has_bcast, s.metrics, self.ftab, self.compiled)
+        BK.reset_batch(self._all, self.compiled, *self._args)
         if not self.compiled:
             s.robots[:, L.F_CACHE, :] = self._f(s.robots[:, L.GENOME, :])
         s.series[:] = 0.0
         s.fires[:] = False
-        self.tick = 0
+        s.ticks[:] = 0
         self._in_tick = False
         self._ready = True
         self._record()
@@ -179,18 +182,12 @@ class SwarmEngine:
         bool[B, N] mask of robots whose loop fires (a view, valid until :meth:`end_tick`)."""
         if not self._ready or self._in_tick or self.done:
             raise RuntimeError("begin_tick needs a reset engine, an ended previous tick and ticks left")
-        s = self.state
-        self._begin_k(s.robots, self.params, self.tick, s.fires, s.rng, s.cell_start,
-                           s.cell_items, s.cell_of, s.inbox_n, s.inbox_src, s.inbox_msg,
-                           s.last_bcast, s.has_bcast, s.buf, self.ftab, self.gtab, self.compiled,
-                           s.metrics)
+        BK.begin_tick_batch(self._all, self.compiled, *self._args)
         if not self.compiled:
             self._measure_in_python()
-            self._broadcast_k(s.robots, self.params, s.fires, s.cell_start, s.cell_items,
-                              s.inbox_n, s.inbox_src, s.inbox_msg, s.last_bcast, s.has_bcast,
-                              s.buf, s.metrics)
+            BK.broadcast_batch(self._all, *self._args)
         self._in_tick = True
-        return s.fires
+        return self.state.fires
 
     def end_tick(self, new_x: np.ndarray, new_y: np.ndarray, new_rho: np.ndarray) -> None:
         """Apply the firing robots' new genome x in [0, 1], message sign y (>= 0 means +1) and
@@ -206,16 +203,54 @@ class SwarmEngine:
             raise ValueError(f"end_tick needs arrays of shape {shape}, got {new_x.shape}, "
                              f"{new_y.shape}, {new_rho.shape}")
         if self.compiled:  # apply and record in one kernel launch
-            self._end_k(s.robots, self.params, s.fires, new_x, new_y, new_rho, s.inbox_n, self.ftab,
-                        self.gtab, self.tick + 1, s.metrics, s.series, s.traj)
-            self.tick += 1
+            BK.end_tick_batch(self._all, new_x, new_y, new_rho, *self._args)
         else:
-            self._apply_k(s.robots, s.fires, new_x, new_y, new_rho, s.inbox_n, self.ftab, False)
+            BK.apply_batch(self._all, False, new_x, new_y, new_rho, *self._args)
             fc = s.robots[:, L.F_CACHE, :]  # a view: assigning through it writes the state
             fc[s.fires] = self._f(s.robots[:, L.GENOME, :][s.fires])
-            self.tick += 1
+            s.ticks += 1
             self._record()
         self._in_tick = False
+
+    def run(self, policy: Any, until: int | None = None) -> None:
+        """Run whole ticks up to tick ``until`` (default: the episode's end) in one compiled
+        kernel, with a compiled policy: a NamedTuple registered by
+        :func:`swarm_ta_env.ticks.register_policy` (e.g. ``ticks.Actions(x, y, rho)``).
+        Needs a compiled landscape and no tick begun."""
+        stop = self.n_ticks if until is None else int(until)
+        if not self.compiled:
+            raise ValueError("run needs a scenario whose f and g are GaussianMixture objects")
+        if self._in_tick or not self._ready or not self.tick <= stop <= self.n_ticks:
+            raise RuntimeError(f"cannot run from tick {self.tick} to {stop} (in a tick, not reset, "
+                               f"or past the episode's {self.n_ticks} ticks)")
+        BK.run_batch(self._all, policy, stop, self._out, *self._args)
+
+    def set_landscapes(self, f_tables: np.ndarray, g_tables: np.ndarray, w: np.ndarray) -> None:
+        """Give every environment its own f, g (GaussianMixture tables float64[B, K, 3] of
+        (centre, width, weight) rows; zero-weight rows pad) and weight w (float64[B] in
+        [0, 1]); used from the next :meth:`reset` or tick. Needs a compiled scenario."""
+        B = self.n_envs
+        f_tables = np.ascontiguousarray(f_tables, dtype=np.float64)
+        g_tables = np.ascontiguousarray(g_tables, dtype=np.float64)
+        w = np.asarray(w, dtype=np.float64)
+        if not self.compiled:
+            raise ValueError("set_landscapes needs an engine built on a compiled scenario")
+        for name, t in (("f_tables", f_tables), ("g_tables", g_tables)):
+            if t.ndim != 3 or t.shape[0] != B or t.shape[2] != 3:
+                raise ValueError(f"{name} must have shape ({B}, K, 3), got {t.shape}")
+        if w.shape != (B,) or not np.all((w >= 0) & (w <= 1)):
+            raise ValueError(f"w must be {B} numbers in [0, 1], got {w}")
+        s = self.state
+        if s.ftab.shape != f_tables.shape:
+            s.ftab = f_tables.copy()
+        else:
+            s.ftab[:] = f_tables
+        if s.gtab.shape != g_tables.shape:
+            s.gtab = g_tables.copy()
+        else:
+            s.gtab[:] = g_tables
+        s.params[:, Params._fields.index("w")] = w
+        self._args = s.arrays()
 
     def _record(self) -> None:
         s = self.state
@@ -223,8 +258,7 @@ class SwarmEngine:
             # summed in index order, as record_env sums it for xbar(t) (numpy's sum is pairwise)
             xbar = np.cumsum(s.robots[:, L.GENOME, :], axis=1)[:, -1] / self.n_robots
             self._g_buf[:] = self._g(xbar)
-        self._record_k(s.robots, self.params, self.gtab, self.compiled, self._g_buf, self.tick,
-                       s.metrics, s.series, s.traj)
+        BK.record_batch(self._all, self.compiled, self._g_buf, *self._args)
 
     def _measure_in_python(self) -> None:
         s = self.state
@@ -242,11 +276,18 @@ class SwarmEngine:
         return np.asarray(self.scenario.g(np.asarray(x, dtype=np.float64)), dtype=np.float64)
 
     def mark_ticks_run(self, tick: int) -> None:
-        """Tell the engine that an external fused kernel (see :mod:`agents.loop`) has run the
-        episode up to ``tick`` on its arrays."""
+        """Deprecated (kept for ``benchmarks/throughput.py`` until it moves to
+        ``run_fused(engine, policy, until=k)``): set the clock of a reset engine to ``tick``
+        without running anything (the tick index only numbers the recorded columns and
+        drives sync clocks)."""
         if self._in_tick or not self._ready or not self.tick <= tick <= self.n_ticks:
             raise RuntimeError(f"cannot mark ticks run up to {tick} from tick {self.tick}")
-        self.tick = int(tick)
+        self.state.ticks[:] = int(tick)
+
+    @property
+    def tick(self) -> int:
+        """Ticks completed in the current episodes."""
+        return int(self.state.ticks[0])
 
     @property
     def done(self) -> bool:

@@ -5,26 +5,26 @@ per robot does not grow with N at fixed density.
 
 from __future__ import annotations
 
-import numpy as np
 from numba import njit
 
-from swarm_ta_env import layout as L
+from swarm_ta_env.state import Grid, Params, Robots
 
 
 @njit(cache=True)
-def build_grid(R: np.ndarray, P: np.ndarray, cell_start: np.ndarray, cell_items: np.ndarray,
-               cell_of: np.ndarray) -> None:
+def build_grid(r: Robots, p: Params, g: Grid) -> None:
     """Bucket robots into square cells of width >= max(comm, sense range) (counting sort;
     robots stay in index order inside a cell)."""
-    n = R.shape[1]
-    cw = P[L.P_CELL_W]
-    ncx = int(P[L.P_NCX])
+    cell_start, cell_items, cell_of = g.start, g.items, g.cell_of
+    px, py = r.pos_x, r.pos_y
+    n = px.shape[0]
+    cw = p.cell_w
+    ncx = p.ncx
     ncell = ncx * ncx
     for c in range(ncell + 1):
         cell_start[c] = 0
     for i in range(n):
-        cx = min(int(R[L.POS_X, i] / cw), ncx - 1)
-        cy = min(int(R[L.POS_Y, i] / cw), ncx - 1)
+        cx = min(int(px[i] / cw), ncx - 1)
+        cy = min(int(py[i] / cw), ncx - 1)
         c = cx * ncx + cy
         cell_of[i] = c
         cell_start[c + 1] += 1
@@ -41,15 +41,16 @@ def build_grid(R: np.ndarray, P: np.ndarray, cell_start: np.ndarray, cell_items:
 
 
 @njit(cache=True)
-def gather(R: np.ndarray, P: np.ndarray, cell_start: np.ndarray, cell_items: np.ndarray,
-           i: int, radius: float, buf: np.ndarray) -> int:
-    """Write into ``buf`` the indices (ascending) of the robots whose centre is within
+def gather(r: Robots, p: Params, g: Grid, i: int, radius: float) -> int:
+    """Write into ``g.buf`` the indices (ascending) of the robots whose centre is within
     ``radius`` (inclusive) of robot ``i``'s, ``i`` itself included; return their count.
     ``radius`` must not exceed the cell width."""
-    cw = P[L.P_CELL_W]
-    ncx = int(P[L.P_NCX])
-    xi = R[L.POS_X, i]
-    yi = R[L.POS_Y, i]
+    cell_start, cell_items, buf = g.start, g.items, g.buf
+    px, py = r.pos_x, r.pos_y
+    cw = p.cell_w
+    ncx = p.ncx
+    xi = px[i]
+    yi = py[i]
     cx = min(int(xi / cw), ncx - 1)
     cy = min(int(yi / cw), ncx - 1)
     r2 = radius * radius
@@ -59,8 +60,8 @@ def gather(R: np.ndarray, P: np.ndarray, cell_start: np.ndarray, cell_items: np.
             c = gx * ncx + gy
             for t in range(cell_start[c], cell_start[c + 1]):
                 j = cell_items[t]
-                dx = R[L.POS_X, j] - xi
-                dy = R[L.POS_Y, j] - yi
+                dx = px[j] - xi
+                dy = py[j] - yi
                 if dx * dx + dy * dy <= r2:
                     buf[k] = j
                     k += 1

@@ -1,10 +1,12 @@
 """The compiled dynamics: ONE implementation of SPEC sections 1-2, per environment.
 
-Each ``*_env`` function advances one environment (its slices of the packed arrays of
-:mod:`swarm_ta_env.layout`); the neighbour grid lives in :mod:`swarm_ta_env.grid`, the
-measurement and messages in :mod:`swarm_ta_env.comms`, and :mod:`swarm_ta_env.batch_kernels`
-runs them over a batch (``prange`` over environments, which share nothing). Everything else
-(the engine class, the PettingZoo env, the SB3 adapter, the fused rule-based runner) calls these.
+Each ``*_env`` function advances one environment, reading its named state
+(:mod:`swarm_ta_env.state`: ``s`` an EnvState, ``p`` its Params, ``land`` its Landscape); the
+neighbour grid lives in :mod:`swarm_ta_env.grid`, the measurement and messages in
+:mod:`swarm_ta_env.comms`, the tick sequence with a compiled policy in
+:mod:`swarm_ta_env.ticks`, and :mod:`swarm_ta_env.batch_kernels` runs them over a batch
+(``prange`` over environments, which share nothing). Everything else (the PettingZoo env, the
+SB3 adapter, the fused rule-based runner) goes through :class:`swarm_ta_env.SwarmEngine`.
 
 Order of one tick (tick k takes the world from t = k dt to (k + 1) dt):
   1. motion: every robot's obstacle flag is computed from the start-of-tick positions (and,
@@ -43,80 +45,81 @@ from swarm_ta_env.comms import broadcast_env, measure_broadcast_env, measure_env
 from swarm_ta_env.grid import build_grid, gather
 from swarm_ta_env.rng import exponential, uniform_open
 from swarm_ta_env.scenarios import mixture_value
+from swarm_ta_env.state import EnvState, Grid, Landscape, Params, Robots
 
-__all__ = ["apply_env", "begin_tick_env", "broadcast_env", "build_grid", "clocks_env", "gather",
-           "measure_broadcast_env", "measure_env", "motion_env", "obstacle_ahead", "record_env",
-           "reset_env", "start_env"]
+__all__ = ["apply_env", "begin_tick_env", "broadcast_env", "build_grid", "clocks_env",
+           "end_tick_env", "gather", "measure_broadcast_env", "measure_env", "motion_env",
+           "obstacle_ahead", "record_env", "reset_env", "start_env"]
 
 
 @njit(cache=True)
-def reset_env(R: np.ndarray, P: np.ndarray, rng: np.ndarray) -> None:
+def reset_env(r: Robots, p: Params, rng: np.ndarray) -> None:
     """Initial state: uniform positions, headings and genomes, y uniform on {-1, +1}."""
-    side = P[L.P_SIDE]
-    n = R.shape[1]
-    R[:, :] = 0.0
-    for i in range(n):
-        R[L.POS_X, i] = side * uniform_open(rng)
-        R[L.POS_Y, i] = side * uniform_open(rng)
-        R[L.HEADING, i] = 2.0 * math.pi * uniform_open(rng)
-        R[L.GENOME, i] = uniform_open(rng)
-        R[L.MSG_Y, i] = 1.0 if uniform_open(rng) < 0.5 else -1.0
-        R[L.MOTION, i] = L.FORWARD
-        R[L.MOTION_TIMER, i] = exponential(rng, P[L.P_FWD_MEAN])
-        R[L.TURN_DIR, i] = 1.0
-        R[L.HEAD_COS, i] = math.cos(R[L.HEADING, i])
-        R[L.HEAD_SIN, i] = math.sin(R[L.HEADING, i])
-        R[L.SAFE_UNTIL, i] = -1.0
-        if P[L.P_SYNC] == 0.0:
-            R[L.CLOCK, i] = exponential(rng, P[L.P_LOOP_MEAN])
+    side = p.side
+    for f in r:
+        f[:] = 0.0
+    for i in range(r.pos_x.shape[0]):
+        r.pos_x[i] = side * uniform_open(rng)
+        r.pos_y[i] = side * uniform_open(rng)
+        r.heading[i] = 2.0 * math.pi * uniform_open(rng)
+        r.genome[i] = uniform_open(rng)
+        r.msg_y[i] = 1.0 if uniform_open(rng) < 0.5 else -1.0
+        r.motion[i] = L.FORWARD
+        r.motion_timer[i] = exponential(rng, p.fwd_mean)
+        r.turn_dir[i] = 1.0
+        r.head_cos[i] = math.cos(r.heading[i])
+        r.head_sin[i] = math.sin(r.heading[i])
+        r.safe_until[i] = -1.0
+        if not p.sync:
+            r.clock[i] = exponential(rng, p.loop_mean)
 
 
 @njit(cache=True)
-def start_env(R: np.ndarray, P: np.ndarray, rng: np.ndarray, cell_start: np.ndarray,
-              cell_items: np.ndarray, cell_of: np.ndarray, inbox_n: np.ndarray,
-              has_bcast: np.ndarray, metrics: np.ndarray, ftab: np.ndarray, compiled: bool) -> None:
+def start_env(s: EnvState, p: Params, land: Landscape) -> None:
     """A new episode for one environment: initial robots (:func:`reset_env`), the grid, empty
     inboxes, zeroed metrics, and (compiled landscapes) the f(x_n) cache."""
-    reset_env(R, P, rng)
-    build_grid(R, P, cell_start, cell_items, cell_of)
-    inbox_n[:] = 0
-    has_bcast[:] = False
-    metrics[:] = 0.0
-    if compiled:
-        for i in range(R.shape[1]):
-            R[L.F_CACHE, i] = mixture_value(ftab, R[L.GENOME, i])
+    r = s.robots
+    reset_env(r, p, s.rng)
+    build_grid(r, p, s.grid)
+    s.inbox.count[:] = 0
+    s.inbox.has_last[:] = False
+    s.metrics[:] = 0.0
+    if land.compiled:
+        for i in range(r.genome.shape[0]):
+            r.f_cache[i] = mixture_value(land.ftab, r.genome[i])
 
 
 @njit(cache=True)
-def obstacle_ahead(R: np.ndarray, P: np.ndarray, cell_start: np.ndarray, cell_items: np.ndarray,
-                   i: int, hx: float, hy: float, tick: int) -> bool:
+def obstacle_ahead(r: Robots, p: Params, g: Grid, i: int, hx: float, hy: float, tick: int) -> bool:
     """True if the point sense_range ahead (unit heading (hx, hy)) lies outside the arena, or
     another robot's centre is within sense_range (and not at distance 0) and within the
     sensing half-angle.
 
-    The neighbour scan is skipped while ``tick < R[SAFE_UNTIL, i]``: each scan records the
+    The neighbour scan is skipped while ``tick < r.safe_until[i]``: each scan records the
     nearest distance d of any robot in the 3 x 3 cell block (capped at the cell width, beyond
     which nobody can be) and, since two robots close in by at most 2 speed dt per tick, no
     robot can be within sense_range for the next (d - r) / (2 speed dt) ticks. The result is
     identical to scanning every tick (tested against the reference simulator)."""
-    side = P[L.P_SIDE]
-    r = P[L.P_SENSE_R]
-    xi = R[L.POS_X, i]
-    yi = R[L.POS_Y, i]
-    px = xi + r * hx
-    py = yi + r * hy
+    side = p.side
+    rs = p.sense_r
+    px_all, py_all = r.pos_x, r.pos_y
+    xi = px_all[i]
+    yi = py_all[i]
+    px = xi + rs * hx
+    py = yi + rs * hy
     if px < 0.0 or px > side or py < 0.0 or py > side:
         return True
-    if tick < R[L.SAFE_UNTIL, i]:
+    if tick < r.safe_until[i]:
         return False
-    cw = P[L.P_CELL_W]
-    ncx = int(P[L.P_NCX])
+    cw = p.cell_w
+    ncx = p.ncx
     cx = min(int(xi / cw), ncx - 1)
     cy = min(int(yi / cw), ncx - 1)
-    r2 = r * r
-    cosa = P[L.P_SENSE_COS]
+    r2 = rs * rs
+    cosa = p.sense_cos
     dmin2 = cw * cw
     hit = False
+    cell_start, cell_items = g.start, g.items
     for gx in range(max(cx - 1, 0), min(cx + 2, ncx)):
         for gy in range(max(cy - 1, 0), min(cy + 2, ncx)):
             c = gx * ncx + gy
@@ -124,78 +127,79 @@ def obstacle_ahead(R: np.ndarray, P: np.ndarray, cell_start: np.ndarray, cell_it
                 j = cell_items[t]
                 if j == i:
                     continue
-                dx = R[L.POS_X, j] - xi
-                dy = R[L.POS_Y, j] - yi
+                dx = px_all[j] - xi
+                dy = py_all[j] - yi
                 d2 = dx * dx + dy * dy
                 if d2 < dmin2:
                     dmin2 = d2
                 if d2 > 0.0 and d2 <= r2 and dx * hx + dy * hy >= cosa * math.sqrt(d2):
                     hit = True
-    R[L.SAFE_UNTIL, i] = tick + (math.sqrt(dmin2) - r - 1e-9) / (2.0 * P[L.P_SPEED] * P[L.P_DT])
+    r.safe_until[i] = tick + (math.sqrt(dmin2) - rs - 1e-9) / (2.0 * p.speed * p.dt)
     return hit
 
 
 @njit(cache=True)
-def motion_env(R: np.ndarray, P: np.ndarray, cell_start: np.ndarray, cell_items: np.ndarray,
-               rng: np.ndarray, tick: int) -> None:
+def motion_env(r: Robots, p: Params, g: Grid, rng: np.ndarray, tick: int) -> None:
     """Step 1 of a tick: the random-walk state machine of every robot (cos / sin of the
-    heading are cached in HEAD_COS / HEAD_SIN and refreshed when a turn ends)."""
-    n = R.shape[1]
-    dt = P[L.P_DT]
-    step = P[L.P_SPEED] * dt
-    dturn = P[L.P_OMEGA] * dt
-    side = P[L.P_SIDE]
+    heading are cached in head_cos / head_sin and refreshed when a turn ends)."""
+    n = r.pos_x.shape[0]
+    dt = p.dt
+    step = p.speed * dt
+    dturn = p.omega * dt
+    side = p.side
+    motion, timer, ahead, heading, turn_dir = r.motion, r.motion_timer, r.ahead, r.heading, r.turn_dir
     for i in range(n):
-        if R[L.MOTION, i] == L.FORWARD:
-            ahead = obstacle_ahead(R, P, cell_start, cell_items, i, R[L.HEAD_COS, i],
-                                   R[L.HEAD_SIN, i], tick)
-            R[L.AHEAD, i] = 1.0 if ahead else 0.0
-        elif R[L.MOTION_TIMER, i] - dt <= 0.0:
-            h = R[L.HEADING, i] + R[L.TURN_DIR, i] * dturn
-            ahead = obstacle_ahead(R, P, cell_start, cell_items, i, math.cos(h), math.sin(h), tick)
-            R[L.AHEAD, i] = 1.0 if ahead else 0.0
+        if motion[i] == L.FORWARD:
+            hit = obstacle_ahead(r, p, g, i, r.head_cos[i], r.head_sin[i], tick)
+            ahead[i] = 1.0 if hit else 0.0
+        elif timer[i] - dt <= 0.0:
+            h = heading[i] + turn_dir[i] * dturn
+            hit = obstacle_ahead(r, p, g, i, math.cos(h), math.sin(h), tick)
+            ahead[i] = 1.0 if hit else 0.0
         else:
-            R[L.AHEAD, i] = 0.0
+            ahead[i] = 0.0
+    px, py, hc, hs = r.pos_x, r.pos_y, r.head_cos, r.head_sin
     for i in range(n):
-        if R[L.MOTION, i] == L.FORWARD:
-            if R[L.AHEAD, i] != 0.0 or R[L.MOTION_TIMER, i] <= 0.0:
-                R[L.MOTION, i] = L.TURN
-                R[L.TURN_DIR, i] = 1.0 if uniform_open(rng) < 0.5 else -1.0
-                R[L.MOTION_TIMER, i] = P[L.P_TURN_MAX] * uniform_open(rng)
+        if motion[i] == L.FORWARD:
+            if ahead[i] != 0.0 or timer[i] <= 0.0:
+                motion[i] = L.TURN
+                turn_dir[i] = 1.0 if uniform_open(rng) < 0.5 else -1.0
+                timer[i] = p.turn_max * uniform_open(rng)
             else:
-                R[L.POS_X, i] = min(max(R[L.POS_X, i] + step * R[L.HEAD_COS, i], 0.0), side)
-                R[L.POS_Y, i] = min(max(R[L.POS_Y, i] + step * R[L.HEAD_SIN, i], 0.0), side)
-                R[L.MOTION_TIMER, i] -= dt
+                px[i] = min(max(px[i] + step * hc[i], 0.0), side)
+                py[i] = min(max(py[i] + step * hs[i], 0.0), side)
+                timer[i] -= dt
         else:
-            R[L.HEADING, i] += R[L.TURN_DIR, i] * dturn
-            R[L.MOTION_TIMER, i] -= dt
-            if R[L.MOTION_TIMER, i] <= 0.0:
-                if R[L.AHEAD, i] == 0.0:
-                    R[L.MOTION, i] = L.FORWARD
-                    R[L.MOTION_TIMER, i] = exponential(rng, P[L.P_FWD_MEAN])
-                    R[L.HEAD_COS, i] = math.cos(R[L.HEADING, i])
-                    R[L.HEAD_SIN, i] = math.sin(R[L.HEADING, i])
+            heading[i] += turn_dir[i] * dturn
+            timer[i] -= dt
+            if timer[i] <= 0.0:
+                if ahead[i] == 0.0:
+                    motion[i] = L.FORWARD
+                    timer[i] = exponential(rng, p.fwd_mean)
+                    hc[i] = math.cos(heading[i])
+                    hs[i] = math.sin(heading[i])
                 else:
-                    R[L.MOTION_TIMER, i] = P[L.P_TURN_MAX] * uniform_open(rng)
+                    timer[i] = p.turn_max * uniform_open(rng)
 
 
 @njit(cache=True)
-def clocks_env(R: np.ndarray, P: np.ndarray, tick: int, fires: np.ndarray, rng: np.ndarray) -> int:
+def clocks_env(r: Robots, p: Params, tick: int, fires: np.ndarray, rng: np.ndarray) -> int:
     """Step 3: which robots' control loops fire this tick; returns how many."""
-    n = R.shape[1]
+    n = r.clock.shape[0]
     count = 0
-    if P[L.P_SYNC] != 0.0:
-        now = (tick % int(P[L.P_PERIOD_TICKS])) == 0
+    if p.sync:
+        now = (tick % p.period_ticks) == 0
         for i in range(n):
             fires[i] = now
         return n if now else 0
-    dt = P[L.P_DT]
-    mean = P[L.P_LOOP_MEAN]
+    dt = p.dt
+    mean = p.loop_mean
+    clock = r.clock
     for i in range(n):
-        R[L.CLOCK, i] -= dt
-        if R[L.CLOCK, i] <= 0.0:
+        clock[i] -= dt
+        if clock[i] <= 0.0:
             fires[i] = True
-            R[L.CLOCK, i] += exponential(rng, mean)
+            clock[i] += exponential(rng, mean)
             count += 1
         else:
             fires[i] = False
@@ -203,35 +207,37 @@ def clocks_env(R: np.ndarray, P: np.ndarray, tick: int, fires: np.ndarray, rng: 
 
 
 @njit(cache=True)
-def apply_env(R: np.ndarray, fires: np.ndarray, new_x: np.ndarray, new_y: np.ndarray,
-              new_rho: np.ndarray, inbox_n: np.ndarray, ftab: np.ndarray, compiled: bool) -> None:
+def apply_env(s: EnvState, land: Landscape, new_x: np.ndarray, new_y: np.ndarray,
+              new_rho: np.ndarray) -> None:
     """Step 6a: firing robots adopt the policy's genome and message fields, clear inboxes."""
-    n = R.shape[1]
-    for i in range(n):
+    r, fires, count = s.robots, s.fires, s.inbox.count
+    compiled = land.compiled
+    for i in range(fires.shape[0]):
         if not fires[i]:
             continue
-        R[L.GENOME, i] = new_x[i]
-        R[L.MSG_Y, i] = 1.0 if new_y[i] >= 0.0 else -1.0
-        R[L.MSG_RHO, i] = new_rho[i]
-        inbox_n[i] = 0
+        r.genome[i] = new_x[i]
+        r.msg_y[i] = 1.0 if new_y[i] >= 0.0 else -1.0
+        r.msg_rho[i] = new_rho[i]
+        count[i] = 0
         if compiled:
-            R[L.F_CACHE, i] = mixture_value(ftab, new_x[i])
+            r.f_cache[i] = mixture_value(land.ftab, new_x[i])
 
 
 @njit(cache=True)
-def record_env(R: np.ndarray, P: np.ndarray, gtab: np.ndarray, compiled: bool, g_value: float,
-               col: int, metrics: np.ndarray, series: np.ndarray, traj: np.ndarray) -> None:
-    """Step 6b: noise-free L, G, F of the true swarm at column ``col`` (0 = reset)."""
-    n = R.shape[1]
+def record_env(s: EnvState, p: Params, land: Landscape, g_value: float, col: int) -> None:
+    """Step 6b: noise-free L, G, F of the true swarm at column ``col`` (0 = reset);
+    ``g_value`` is g(xbar) for a landscape that is not compiled."""
+    r, metrics, series, traj = s.robots, s.metrics, s.series, s.traj
+    n = r.genome.shape[0]
     ls = 0.0
     xs = 0.0
     for i in range(n):
-        ls += R[L.F_CACHE, i]
-        xs += R[L.GENOME, i]
+        ls += r.f_cache[i]
+        xs += r.genome[i]
     xbar = xs / n
-    gv = mixture_value(gtab, xbar) if compiled else g_value
+    gv = mixture_value(land.gtab, xbar) if land.compiled else g_value
     gs = n * gv
-    w = P[L.P_W]
+    w = p.w
     fv = (1.0 - w) * ls + w * gs
     metrics[L.MT_L] = ls
     metrics[L.MT_G] = gs
@@ -251,19 +257,26 @@ def record_env(R: np.ndarray, P: np.ndarray, gtab: np.ndarray, compiled: bool, g
         series[L.S_XBAR, col] = xbar
     if traj.shape[0] > 0:
         for i in range(n):
-            traj[col, i] = R[L.GENOME, i]
+            traj[col, i] = r.genome[i]
 
 
 @njit(cache=True)
-def begin_tick_env(R, P, tick, fires, rng, cell_start, cell_items, cell_of, inbox_n, inbox_src,
-                   inbox_msg, last_bcast, has_bcast, buf, ftab, gtab, compiled, metrics) -> None:
-    """Steps 1-4 of a tick for one environment (step 4b only for compiled landscapes)."""
-    motion_env(R, P, cell_start, cell_items, rng, tick)
-    build_grid(R, P, cell_start, cell_items, cell_of)
-    metrics[L.MT_LOOPS] += clocks_env(R, P, tick, fires, rng)
-    if compiled:
-        metrics[L.MT_OVERFLOW] += measure_broadcast_env(R, P, cell_start, cell_items, fires, ftab,
-                                                        gtab, rng, buf, inbox_n, inbox_src,
-                                                        inbox_msg, last_bcast, has_bcast)
+def begin_tick_env(s: EnvState, p: Params, land: Landscape, tick: int) -> None:
+    """Steps 1-4 of tick ``tick`` for one environment (step 4b only for compiled landscapes:
+    otherwise Python computes Pi, then :func:`broadcast_env` runs)."""
+    r = s.robots
+    motion_env(r, p, s.grid, s.rng, tick)
+    build_grid(r, p, s.grid)
+    s.metrics[L.MT_LOOPS] += clocks_env(r, p, tick, s.fires, s.rng)
+    if land.compiled:
+        s.metrics[L.MT_OVERFLOW] += measure_broadcast_env(s, p, land)
     else:
-        measure_env(R, P, cell_start, cell_items, fires, ftab, gtab, compiled, rng, buf)
+        measure_env(s, p, land)
+
+
+@njit(cache=True)
+def end_tick_env(s: EnvState, p: Params, land: Landscape, new_x: np.ndarray, new_y: np.ndarray,
+                 new_rho: np.ndarray, tick: int) -> None:
+    """Step 6 of tick ``tick`` for a compiled landscape: apply, then record column tick + 1."""
+    apply_env(s, land, new_x, new_y, new_rho)
+    record_env(s, p, land, 0.0, tick + 1)

@@ -26,10 +26,11 @@ shifted M distribution at evaluation.
 Seeding: :meth:`SwarmVecEnv.seed` stores a seed that the next reset applies: it restarts the
 adapter's episode stream (``numpy.random.default_rng(seed)``), from which each episode draws
 one engine seed per environment (and, with a :class:`LandscapeFamily`, each environment's f,
-g and w). The stepping runs the engine's own per-environment kernels
-(:mod:`swarm_ta_env.kernels`) with one parameter row and landscape table per environment, so
-drawn landscapes need no Python per environment; on a fixed scenario the adapter's
-trajectory equals a :class:`SwarmEngine` loop's (tested).
+g and w, given to the engine by :meth:`SwarmEngine.set_landscapes`). A VecEnv step is three
+engine calls: ``end_tick`` with the new genomes, ``run`` with those actions held over the
+ticks between loops (:class:`swarm_ta_env.ticks.Actions`, one compiled kernel), and
+``begin_tick`` of the next loop; on a fixed scenario the adapter's trajectory equals a
+:class:`SwarmEngine` loop's (tested).
 """
 
 from __future__ import annotations
@@ -41,7 +42,6 @@ from typing import Any
 
 import numpy as np
 from gymnasium import spaces
-from numba import njit, prange
 from stable_baselines3.common.vec_env.base_vec_env import VecEnv, VecEnvIndices, VecEnvStepReturn
 
 from agents.learned.landscapes import LandscapeFamily
@@ -51,53 +51,13 @@ from agents.learned.observation import (
     ObservationSettings,
     encode_batch,
 )
-from swarm_ta_env import kernels as K
-from swarm_ta_env import layout as L
 from swarm_ta_env.config import WorldConfig, check_range
 from swarm_ta_env.engine import SwarmEngine
-from swarm_ta_env.metrics import episode_metrics
-from swarm_ta_env.rng import seed_states
 from swarm_ta_env.scenarios import Scenario, make_scenario
+from swarm_ta_env.ticks import Actions
 
 SEED_LIMIT = 2**62
 TRAIN_WORLD = WorldConfig(control="sync", control_period_s=0.1)
-
-
-@njit(cache=True, parallel=True)
-def _reset_and_first_loop(robots, P, rng, fires, cell_start, cell_items, cell_of, inbox_n,
-                          inbox_src, inbox_msg, last_bcast, has_bcast, buf, metrics, series,
-                          traj, ftab, gtab):
-    for b in prange(robots.shape[0]):
-        R = robots[b]
-        K.start_env(R, P[b], rng[b], cell_start[b], cell_items[b], cell_of[b], inbox_n[b],
-                    has_bcast[b], metrics[b], ftab[b], True)
-        series[b, :, :] = 0.0
-        fires[b, :] = False
-        K.record_env(R, P[b], gtab[b], True, 0.0, 0, metrics[b], series[b], traj[b])
-        K.begin_tick_env(R, P[b], 0, fires[b], rng[b], cell_start[b], cell_items[b], cell_of[b],
-                         inbox_n[b], inbox_src[b], inbox_msg[b], last_bcast[b], has_bcast[b],
-                         buf[b], ftab[b], gtab[b], True, metrics[b])
-
-
-@njit(cache=True, parallel=True)
-def _advance(robots, P, tick, stop, begin_stop, fires, rng, cell_start, cell_items, cell_of,
-             inbox_n, inbox_src, inbox_msg, last_bcast, has_bcast, buf, metrics, series, traj,
-             ftab, gtab, new_x, new_y, new_rho):
-    """End tick ``tick`` with the given genomes, run the ticks up to ``stop`` and, when
-    ``begin_stop``, begin tick ``stop`` (measure and broadcast: the next loop)."""
-    for b in prange(robots.shape[0]):
-        R = robots[b]
-        K.apply_env(R, fires[b], new_x[b], new_y[b], new_rho[b], inbox_n[b], ftab[b], True)
-        K.record_env(R, P[b], gtab[b], True, 0.0, tick + 1, metrics[b], series[b], traj[b])
-        last = stop + 1 if begin_stop else stop
-        for k in range(tick + 1, last):
-            K.begin_tick_env(R, P[b], k, fires[b], rng[b], cell_start[b], cell_items[b],
-                             cell_of[b], inbox_n[b], inbox_src[b], inbox_msg[b], last_bcast[b],
-                             has_bcast[b], buf[b], ftab[b], gtab[b], True, metrics[b])
-            if k == stop:
-                break
-            K.apply_env(R, fires[b], new_x[b], new_y[b], new_rho[b], inbox_n[b], ftab[b], True)
-            K.record_env(R, P[b], gtab[b], True, 0.0, k + 1, metrics[b], series[b], traj[b])
 
 
 class SwarmVecEnv(VecEnv):
@@ -139,7 +99,8 @@ class SwarmVecEnv(VecEnv):
         self.observation = observation or ObservationSettings()
         self.action = action or ActionSettings()
         self.reward_scale = float(reward_scale)
-        self.engine = SwarmEngine(world, scen, w, int(n_envs))
+        engine_scen = scen if landscapes is None else scen.with_noise(landscapes.noise_std)
+        self.engine = SwarmEngine(world, engine_scen, w, int(n_envs))
         self.n_envs, self.n_robots = self.engine.n_envs, self.engine.n_robots
         self.period = world.control_period_ticks
         self.n_loops = math.ceil(world.n_ticks / self.period)
@@ -148,18 +109,16 @@ class SwarmVecEnv(VecEnv):
                              f"{world.duration_s:g} with control_period_s {world.control_period_s:g} has "
                              f"{self.n_loops}")
         B = self.n_envs
-        self.params = np.tile(self.engine.params, (B, 1))
+        self._w = np.full(B, self.w)
         if landscapes is None:
-            self.ftab = np.tile(self.engine.ftab, (B, 1, 1))
-            self.gtab = np.tile(self.engine.gtab, (B, 1, 1))
+            self.ftab = np.tile(scen.f.table, (B, 1, 1))
+            self.gtab = np.tile(scen.g.table, (B, 1, 1))
         else:
             self.ftab = np.zeros((B, landscapes.max_f_bumps, 3))
             self.gtab = np.zeros((B, landscapes.max_g_bumps, 3))
-            self.params[:, L.P_NOISE] = landscapes.noise_std
         self.memory = ObservationHistory(B, self.n_robots, self.observation.history)
         self._y = np.ones((B, self.n_robots))
         self._rho = np.zeros((B, self.n_robots))
-        self.tick = 0
         self.loop_index = 0
         self.episode_seeds: list[int] = []
         self._stream = np.random.default_rng(self._fresh_seed() if seed is None else int(seed))
@@ -202,16 +161,18 @@ class SwarmVecEnv(VecEnv):
             for b in range(B):
                 ftab, gtab, w = self.landscapes.sample(self._stream)
                 self.ftab[b], self.gtab[b] = ftab, gtab
-                self.params[b, L.P_W] = w
+                self._w[b] = w
+            self.engine.set_landscapes(self.ftab, self.gtab, self._w)
         self.episode_seeds = [int(s) for s in seeds]
-        s = self.engine.state
-        s.rng[:] = seed_states(self.episode_seeds)[0]
-        _reset_and_first_loop(s.robots, self.params, s.rng, s.fires, s.cell_start, s.cell_items,
-                              s.cell_of, s.inbox_n, s.inbox_src, s.inbox_msg, s.last_bcast,
-                              s.has_bcast, s.buf, s.metrics, s.series, s.traj, self.ftab, self.gtab)
-        self.tick = 0
+        self.engine.reset(self.episode_seeds)
+        self.engine.begin_tick()
         self.loop_index = 0
         self.memory.reset()
+
+    @property
+    def tick(self) -> int:
+        """Ticks completed in the current episodes."""
+        return self.engine.tick
 
     def _observe(self) -> np.ndarray:
         e = self.engine
@@ -220,12 +181,14 @@ class SwarmVecEnv(VecEnv):
         return obs.reshape(self.num_envs, -1)
 
     def _run_to(self, stop: int, begin_stop: bool, new_x: np.ndarray) -> None:
-        s = self.engine.state
-        _advance(s.robots, self.params, self.tick, stop, begin_stop, s.fires, s.rng, s.cell_start,
-                 s.cell_items, s.cell_of, s.inbox_n, s.inbox_src, s.inbox_msg, s.last_bcast,
-                 s.has_bcast, s.buf, s.metrics, s.series, s.traj, self.ftab, self.gtab,
-                 np.ascontiguousarray(new_x), self._y, self._rho)
-        self.tick = stop
+        """End the current tick with genomes ``new_x``, hold them over the ticks up to ``stop``
+        and, when ``begin_stop``, begin tick ``stop`` (measure and broadcast: the next loop)."""
+        e = self.engine
+        new_x = np.ascontiguousarray(new_x, dtype=np.float64)
+        e.end_tick(new_x, self._y, self._rho)
+        e.run(Actions(new_x, self._y, self._rho), until=stop)
+        if begin_stop:
+            e.begin_tick()
 
     # ------------------------------------------------------------------ stepping
     def step_async(self, actions: np.ndarray) -> None:
@@ -258,13 +221,11 @@ class SwarmVecEnv(VecEnv):
 
     def episode_metrics(self) -> dict[str, np.ndarray]:
         """SPEC section 5 metrics of each environment's episode so far (arrays of length B)."""
-        s = self.engine.state
-        return episode_metrics(s.metrics, s.series[:, L.S_F, : self.tick + 1], self.engine.genomes,
-                               self.world.dt_s, self.tick, self.n_robots)
+        return self.engine.episode_metrics()
 
     def current_landscapes(self) -> list[tuple[np.ndarray, np.ndarray, float]]:
         """(f table, g table, w) of each environment's current episode."""
-        return [(self.ftab[b].copy(), self.gtab[b].copy(), float(self.params[b, L.P_W]))
+        return [(self.ftab[b].copy(), self.gtab[b].copy(), float(self._w[b]))
                 for b in range(self.n_envs)]
 
     def close(self) -> None:

@@ -1,0 +1,184 @@
+"""The engine's state as named records that the compiled kernels read (JaxMARL's ``State``, in
+numba): one environment's state is an :class:`EnvState` of named arrays, its settings a
+:class:`Params` of scalars, its fitness landscape a :class:`Landscape`, so a kernel reads
+``begin_tick_env(s, p, land, tick)`` and ``s.robots.pos_x[i]``.
+
+Storage: a batch of B environments keeps each kind of array once, with a leading B axis
+(:class:`BatchArrays`, the same arrays as :class:`swarm_ta_env.engine.EngineState`); the
+robots' 20 fields of environment b are the rows of one block ``robots[b]`` (float64[20, N]),
+so every field is contiguous over robots and one environment's fields sit together in memory.
+:func:`env_of` cuts the per-environment record out of the batch (views, no copies) inside the
+compiled code; Python passes the batch as plain arrays (``kernel(*state.arrays())``), which
+numba's dispatcher types fast. The field order of the block is :mod:`swarm_ta_env.layout`'s,
+which only this module and Python-side views use.
+"""
+
+from __future__ import annotations
+
+from typing import NamedTuple
+
+import numpy as np
+from numba import njit
+
+from swarm_ta_env import layout as L
+
+
+class Robots(NamedTuple):
+    """Per-robot state of one environment, float64[N] each (views of one block)."""
+
+    pos_x: np.ndarray  # m
+    pos_y: np.ndarray  # m
+    heading: np.ndarray  # rad
+    motion: np.ndarray  # layout.FORWARD or layout.TURN
+    motion_timer: np.ndarray  # s left in the current motion state
+    turn_dir: np.ndarray  # +1 counter-clockwise, -1 clockwise
+    clock: np.ndarray  # s until the next control loop (async)
+    genome: np.ndarray  # x_n in [0, 1]
+    msg_y: np.ndarray  # y_n, +1 or -1
+    msg_rho: np.ndarray  # rho_n
+    pi: np.ndarray  # Pi_n measured at the robot's last loop
+    f_cache: np.ndarray  # noise-free f(x_n), kept current
+    xbar_local: np.ndarray  # mean genome in range (itself included) at the last loop
+    noise_f: np.ndarray  # noise added to f at the last loop
+    noise_g: np.ndarray  # noise added to g at the last loop
+    n_in_range: np.ndarray  # robots in range at the last loop, itself included
+    ahead: np.ndarray  # scratch: obstacle ahead this tick (1.0 / 0.0)
+    head_cos: np.ndarray  # cos(heading), kept current
+    head_sin: np.ndarray  # sin(heading), kept current
+    safe_until: np.ndarray  # no other robot can be within sense range before this tick
+
+
+class Grid(NamedTuple):
+    """Neighbour grid of one environment (int32): robots of cell c are
+    ``items[start[c]:start[c + 1]]`` in index order; ``cell_of[i]``; ``buf`` is the scratch
+    list of robots in range that :func:`swarm_ta_env.grid.gather` fills."""
+
+    start: np.ndarray  # int32[ncell + 1]
+    items: np.ndarray  # int32[N]
+    cell_of: np.ndarray  # int32[N]
+    buf: np.ndarray  # int32[N]
+
+
+class Inbox(NamedTuple):
+    """Messages of one environment: ``count[n]`` senders held by robot n, their indices
+    ``sender[n, :count]`` and messages ``msg[n, slot]`` = (x, Pi, y, rho) (``layout.M_*``);
+    ``last[n]`` is robot n's latest broadcast, ``has_last[n]`` whether it has broadcast."""
+
+    count: np.ndarray  # int32[N]
+    sender: np.ndarray  # int32[N, C]
+    msg: np.ndarray  # float64[N, C, 4]
+    last: np.ndarray  # float64[N, 4]
+    has_last: np.ndarray  # bool[N]
+
+
+class EnvState(NamedTuple):
+    """Everything that changes in one environment."""
+
+    robots: Robots
+    fires: np.ndarray  # bool[N], whose control loop fires this tick
+    rng: np.ndarray  # uint64[4], the engine's xoshiro256** stream
+    grid: Grid
+    inbox: Inbox
+    metrics: np.ndarray  # float64[N_METRICS] (layout.MT_*)
+    series: np.ndarray  # float64[S, T]: F (and L, G, xbar when recorded) per tick
+    traj: np.ndarray  # float64[T or 0, N]: every genome per tick when recorded
+
+
+class Params(NamedTuple):
+    """Settings of one environment (units as in :class:`swarm_ta_env.config.WorldConfig`)."""
+
+    side: float  # arena side, m
+    speed: float  # m/s
+    omega: float  # turn rate, rad/s
+    sense_r: float  # sensing range, m
+    sense_cos: float  # cos of the sensing half-angle
+    fwd_mean: float  # mean FORWARD time, s
+    turn_max: float  # TURN times are U(0, turn_max), s
+    comm_r: float  # communication range, m
+    dt: float  # tick, s
+    loop_mean: float  # mean async loop length, s
+    sync: bool  # sync control loops
+    period_ticks: int  # sync loop period, ticks
+    snapshot: bool  # "snapshot" message model (else "inbox")
+    noise: float  # measurement-noise std
+    w: float  # weight of g in Pi
+    cell_w: float  # neighbour-grid cell width, m
+    ncx: int  # grid cells per side
+
+
+N_PARAMS = len(Params._fields)
+
+
+class Landscape(NamedTuple):
+    """f and g of one environment: GaussianMixture tables float64[K, 3] of (centre, width,
+    weight) rows, used when ``compiled`` (else Python computes f and g)."""
+
+    ftab: np.ndarray
+    gtab: np.ndarray
+    compiled: bool
+
+
+class BatchArrays(NamedTuple):
+    """The arrays of a batch, leading axis B, in :class:`swarm_ta_env.engine.EngineState`'s
+    order (the compiled side's name for the arrays Python passes as ``*state.arrays()``)."""
+
+    robots: np.ndarray  # float64[B, N_FIELDS, N]
+    fires: np.ndarray
+    rng: np.ndarray
+    cell_start: np.ndarray
+    cell_items: np.ndarray
+    cell_of: np.ndarray
+    inbox_n: np.ndarray
+    inbox_src: np.ndarray
+    inbox_msg: np.ndarray
+    last_bcast: np.ndarray
+    has_bcast: np.ndarray
+    buf: np.ndarray
+    metrics: np.ndarray
+    series: np.ndarray
+    traj: np.ndarray
+    ticks: np.ndarray  # int64[B], ticks completed in each environment's episode
+    params: np.ndarray  # float64[B, N_PARAMS], rows of Params
+    ftab: np.ndarray  # float64[B, K, 3]
+    gtab: np.ndarray  # float64[B, K, 3]
+
+
+def params_row(p: Params) -> np.ndarray:
+    """float64[N_PARAMS]: ``p`` in field order (bools as 0 / 1), as :func:`params_of` reads it."""
+    return np.array([float(v) for v in p], dtype=np.float64)
+
+
+@njit(cache=True)
+def params_of(row: np.ndarray) -> Params:
+    """The :class:`Params` of a row written by :func:`params_row`."""
+    return Params(side=row[0], speed=row[1], omega=row[2], sense_r=row[3], sense_cos=row[4],
+                  fwd_mean=row[5], turn_max=row[6], comm_r=row[7], dt=row[8], loop_mean=row[9],
+                  sync=row[10] != 0.0, period_ticks=int(row[11]), snapshot=row[12] != 0.0,
+                  noise=row[13], w=row[14], cell_w=row[15], ncx=int(row[16]))
+
+
+@njit(cache=True)
+def robots_of(R: np.ndarray) -> Robots:
+    """Named views of one environment's block ``R`` (float64[N_FIELDS, N])."""
+    return Robots(pos_x=R[L.POS_X], pos_y=R[L.POS_Y], heading=R[L.HEADING], motion=R[L.MOTION],
+                  motion_timer=R[L.MOTION_TIMER], turn_dir=R[L.TURN_DIR], clock=R[L.CLOCK],
+                  genome=R[L.GENOME], msg_y=R[L.MSG_Y], msg_rho=R[L.MSG_RHO], pi=R[L.PI],
+                  f_cache=R[L.F_CACHE], xbar_local=R[L.XBAR_LOCAL], noise_f=R[L.NOISE_F],
+                  noise_g=R[L.NOISE_G], n_in_range=R[L.N_IN_RANGE], ahead=R[L.AHEAD],
+                  head_cos=R[L.HEAD_COS], head_sin=R[L.HEAD_SIN], safe_until=R[L.SAFE_UNTIL])
+
+
+@njit(cache=True)
+def env_of(st: BatchArrays, b: int) -> EnvState:
+    """Environment ``b``'s :class:`EnvState` (views into the batch arrays)."""
+    return EnvState(robots=robots_of(st.robots[b]), fires=st.fires[b], rng=st.rng[b],
+                    grid=Grid(st.cell_start[b], st.cell_items[b], st.cell_of[b], st.buf[b]),
+                    inbox=Inbox(st.inbox_n[b], st.inbox_src[b], st.inbox_msg[b], st.last_bcast[b],
+                                st.has_bcast[b]),
+                    metrics=st.metrics[b], series=st.series[b], traj=st.traj[b])
+
+
+@njit(cache=True)
+def landscape_of(st: BatchArrays, b: int, compiled: bool) -> Landscape:
+    """Environment ``b``'s :class:`Landscape`."""
+    return Landscape(st.ftab[b], st.gtab[b], compiled)

@@ -1,0 +1,93 @@
+"""The ONE tick sequence with a compiled policy: :func:`run_ticks` runs ticks of one
+environment, the policy deciding between the measurement and the apply step::
+
+    for k in t0 .. t1 - 1:
+        begin_tick_env(s, p, land, k)        # motion, grid, clocks, measure, messages
+        policy_act(pol, s, k, out)           # out[0], out[1], out[2] = new x, y, rho
+        end_tick_env(s, p, land, out..., k)  # firing robots adopt them; L, G, F recorded
+
+A compiled policy is a NamedTuple of its arrays (batch form, leading axis B) with two
+compiled functions registered for its class by :func:`register_policy`: ``env_view(pol, b)``
+(environment b's part) and ``act(pol_b, s, tick, out)``. numba resolves them from the type at
+compile time, so the policy is inlined into the tick loop and caching works (a function
+passed as an argument would defeat numba's cache). :class:`Actions` (given arrays, held) is
+the engine's own policy; :mod:`agents.rule_based` registers the paper's algorithms.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from typing import Any, NamedTuple
+
+import numpy as np
+from numba import njit
+from numba.extending import overload
+
+from swarm_ta_env.kernels import begin_tick_env, end_tick_env
+from swarm_ta_env.state import EnvState, Landscape, Params
+
+
+def policy_env(pol: Any, b: int) -> Any:
+    """Environment ``b``'s part of a batch policy (compiled only; see :func:`register_policy`)."""
+    raise NotImplementedError("policy_env is compiled only")
+
+
+def policy_act(pol: Any, s: EnvState, tick: int, out: np.ndarray) -> None:
+    """Write new (x, y, rho) rows into ``out`` (compiled only; see :func:`register_policy`)."""
+    raise NotImplementedError("policy_act is compiled only")
+
+
+def register_policy(cls: type, env_view: Callable, act: Callable) -> None:
+    """Make NamedTuple class ``cls`` a compiled policy: ``env_view(pol, b)`` returns
+    environment b's policy record, ``act(pol_b, s, tick, out)`` fills out float64[3, N] with
+    the new (x, y, rho) of environment state ``s`` at tick ``tick`` (only the firing robots'
+    entries are applied). Both are ``@njit`` functions."""
+
+    @overload(policy_env)
+    def _env(pol, b):
+        if getattr(pol, "instance_class", None) is cls:
+            return lambda pol, b: env_view(pol, b)
+        return None
+
+    @overload(policy_act)
+    def _act(pol, s, tick, out):
+        if getattr(pol, "instance_class", None) is cls:
+            return lambda pol, s, tick, out: act(pol, s, tick, out)
+        return None
+
+
+class Actions(NamedTuple):
+    """The policy "these actions": new x, y, rho (float64[B, N] each; [N] per environment),
+    the same at every tick."""
+
+    x: np.ndarray
+    y: np.ndarray
+    rho: np.ndarray
+
+
+@njit(cache=True)
+def _actions_env(pol: Actions, b: int) -> Actions:
+    return Actions(pol.x[b], pol.y[b], pol.rho[b])
+
+
+@njit(cache=True)
+def _actions_act(pol: Actions, s: EnvState, tick: int, out: np.ndarray) -> None:
+    out[0, :] = pol.x
+    out[1, :] = pol.y
+    out[2, :] = pol.rho
+
+
+register_policy(Actions, _actions_env, _actions_act)
+
+
+@njit(cache=True)
+def run_ticks(s: EnvState, p: Params, land: Landscape, t0: int, t1: int, pol: Any,
+              out: np.ndarray) -> None:
+    """Run ticks t0 .. t1 - 1 of one environment (compiled landscape) with compiled policy
+    ``pol`` (an environment's record, see :func:`register_policy`); ``out`` is float64[3, N]
+    scratch for the actions."""
+    ox, oy, orho = out[0], out[1], out[2]
+    for k in range(t0, t1):
+        begin_tick_env(s, p, land, k)
+        policy_act(pol, s, k, out)
+        end_tick_env(s, p, land, ox, oy, orho, k)

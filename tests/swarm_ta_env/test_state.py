@@ -1,0 +1,37 @@
+"""The named state records (swarm_ta_env/state.py): the names the kernels read are the arrays
+Python holds, in the same order, with the same values."""
+
+from __future__ import annotations
+
+from dataclasses import fields
+
+import numpy as np
+
+from swarm_ta_env import layout as L
+from swarm_ta_env.engine import EngineState
+from swarm_ta_env.state import N_PARAMS, BatchArrays, Params, params_of, params_row, robots_of
+
+
+def test_engine_state_lists_the_kernels_arrays_in_their_order() -> None:
+    assert tuple(f.name for f in fields(EngineState)) == BatchArrays._fields
+
+
+def test_params_row_round_trips_through_the_compiled_reader() -> None:
+    # distinct values per field, so a swapped pair of fields would show
+    p = Params(side=2.5, speed=0.13, omega=4.87, sense_r=0.11, sense_cos=0.5, fwd_mean=2.1,
+               turn_max=0.7, comm_r=0.5, dt=0.01, loop_mean=0.1, sync=True, period_ticks=10,
+               snapshot=False, noise=0.1, w=0.3, cell_w=0.51, ncx=4)
+    row = params_row(p)
+    assert row.shape == (N_PARAMS,)
+    back = params_of(row)
+    assert back == p
+    assert isinstance(back.ncx, int) and isinstance(back.sync, bool)
+
+
+def test_robot_names_are_views_of_the_layout_rows() -> None:
+    block = np.arange(L.N_FIELDS * 3, dtype=np.float64).reshape(L.N_FIELDS, 3)
+    r = robots_of(block)
+    assert np.array_equal(r.genome, block[L.GENOME]) and np.array_equal(r.safe_until, block[L.SAFE_UNTIL])
+    r.pos_y[1] = -7.0  # a write through a name lands in the block
+    assert block[L.POS_Y, 1] == -7.0
+    assert [np.array_equal(getattr(r, name), block[i]) for i, name in enumerate(r._fields)] == [True] * 20
