@@ -63,7 +63,7 @@ PR_CODE, PR_SIGMA, PR_CLIP, PR_AFFINITY = 0, 1, 2, 3
 N_PR = 4
 
 
-@njit(cache=True)
+@njit(cache=True, _nrt=False)
 def reset_policy_state(ps: np.ndarray) -> None:
     """x' = 0, Pi' = -inf, state = 0, Pi'_mean = -inf (Alg. 1 and 4 initialisations)."""
     for i in range(ps.shape[1]):
@@ -73,7 +73,7 @@ def reset_policy_state(ps: np.ndarray) -> None:
         ps[PS_PIMEAN_PRIME, i] = -math.inf
 
 
-@njit(cache=True)
+@njit(cache=True, _nrt=False)
 def _walk_centre(i: int, x: np.ndarray, pi: np.ndarray, ps: np.ndarray) -> float:
     """Alg. 1 lines 6-11 / Alg. 4 lines 12-17: keep the better of (x, x') as the centre of
     the next mutation (Pi >= Pi' stores x' = x, Pi' = Pi)."""
@@ -84,7 +84,7 @@ def _walk_centre(i: int, x: np.ndarray, pi: np.ndarray, ps: np.ndarray) -> float
     return ps[PS_XPRIME, i]
 
 
-@njit(cache=True)
+@njit(cache=True, _nrt=False)
 def act_env(prm: np.ndarray, fires: np.ndarray, x: np.ndarray, pi: np.ndarray, y: np.ndarray,
             rho: np.ndarray, inbox_n: np.ndarray, inbox: np.ndarray, ps: np.ndarray,
             rng: np.ndarray, out_x: np.ndarray, out_y: np.ndarray, out_rho: np.ndarray) -> None:
@@ -128,7 +128,7 @@ def act_env(prm: np.ndarray, fires: np.ndarray, x: np.ndarray, pi: np.ndarray, y
             _biobjective_env(i, sigma, clip, x, pi, y, inbox_n, inbox, ps, rng, out_x, out_y, out_rho)
 
 
-@njit(cache=True)
+@njit(cache=True, _nrt=False)
 def _biobjective_env(i, sigma, clip, x, pi, y, inbox_n, inbox, ps, rng, out_x, out_y, out_rho):
     """Algorithm 4 for firing robot ``i``."""
     yi = y[i]
@@ -193,7 +193,7 @@ def act_batch(prm, fires, x, pi, y, rho, inbox_n, inbox, ps, rng, out_x, out_y, 
                 out_x[b], out_y[b], out_rho[b])
 
 
-@njit(cache=True)
+@njit(cache=True, _nrt=False)
 def act_one(prm, fires, x, pi, y, rho, inbox_n, inbox, ps, rng, out_x, out_y, out_rho):
     act_env(prm, fires[0], x[0], pi[0], y[0], rho[0], inbox_n[0], inbox[0], ps[0], rng[0],
             out_x[0], out_y[0], out_rho[0])
@@ -209,12 +209,12 @@ class RuleRecord(NamedTuple):
     rng: np.ndarray
 
 
-@njit(cache=True)
+@njit(cache=True, _nrt=False)
 def _rule_env(pol, b):
     return RuleRecord(pol.prm, pol.ps[b], pol.rng[b])
 
 
-@njit(cache=True)
+@njit(cache=True, _nrt=False)
 def _rule_act(pol, s, tick, out):
     r = s.robots
     act_env(pol.prm, s.fires, r.genome, r.pi, r.msg_y, r.msg_rho, s.inbox.count, s.inbox.msg,

@@ -18,7 +18,7 @@ from swarm_ta_env.state import BatchArrays, env_of, landscape_of, params_of
 from swarm_ta_env.ticks import policy_env, run_ticks
 
 
-@njit(cache=True)
+@njit(cache=True, _nrt=False)
 def _start(arrays, b, compiled):
     st = BatchArrays(*arrays)
     start_env(env_of(st, b), params_of(st.params[b]), landscape_of(st, b, compiled))
@@ -35,7 +35,7 @@ def reset_batch(envs, compiled, *arrays):
             _start(arrays, envs[a], compiled)
 
 
-@njit(cache=True)
+@njit(cache=True, _nrt=False)
 def _begin(arrays, b, compiled):
     st = BatchArrays(*arrays)
     begin_tick_env(env_of(st, b), params_of(st.params[b]), landscape_of(st, b, compiled),
@@ -53,7 +53,7 @@ def begin_tick_batch(envs, compiled, *arrays):
             _begin(arrays, envs[a], compiled)
 
 
-@njit(cache=True)
+@njit(cache=True, _nrt=False)
 def _broadcast(arrays, b):
     st = BatchArrays(*arrays)
     st.metrics[b, L.MT_OVERFLOW] += broadcast_env(env_of(st, b), params_of(st.params[b]))
@@ -70,7 +70,7 @@ def broadcast_batch(envs, *arrays):
             _broadcast(arrays, envs[a])
 
 
-@njit(cache=True)
+@njit(cache=True, _nrt=False)
 def _apply(arrays, b, compiled, new_x, new_y, new_rho):
     st = BatchArrays(*arrays)
     apply_env(env_of(st, b), landscape_of(st, b, compiled), new_x[b], new_y[b], new_rho[b])
@@ -87,7 +87,7 @@ def apply_batch(envs, compiled, new_x, new_y, new_rho, *arrays):
             _apply(arrays, envs[a], compiled, new_x, new_y, new_rho)
 
 
-@njit(cache=True)
+@njit(cache=True, _nrt=False)
 def _record(arrays, b, compiled, g_values):
     st = BatchArrays(*arrays)
     record_env(env_of(st, b), params_of(st.params[b]), landscape_of(st, b, compiled), g_values[b],
@@ -106,7 +106,7 @@ def record_batch(envs, compiled, g_values, *arrays):
             _record(arrays, envs[a], compiled, g_values)
 
 
-@njit(cache=True)
+@njit(cache=True, _nrt=False)
 def _end(arrays, b, new_x, new_y, new_rho):
     st = BatchArrays(*arrays)
     end_tick_env(env_of(st, b), params_of(st.params[b]), landscape_of(st, b, True), new_x[b],
@@ -125,7 +125,7 @@ def end_tick_batch(envs, new_x, new_y, new_rho, *arrays):
             _end(arrays, envs[a], new_x, new_y, new_rho)
 
 
-@njit(cache=True)
+@njit(cache=True, _nrt=False)
 def _run(arrays, b, pol, stop, out):
     st = BatchArrays(*arrays)
     run_ticks(env_of(st, b), params_of(st.params[b]), landscape_of(st, b, True), st.ticks[b], stop,

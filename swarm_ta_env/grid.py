@@ -5,12 +5,13 @@ per robot does not grow with N at fixed density.
 
 from __future__ import annotations
 
+import numpy as np
 from numba import njit
 
 from swarm_ta_env.state import Grid, Params, Robots
 
 
-@njit(cache=True)
+@njit(cache=True, _nrt=False)
 def build_grid(r: Robots, p: Params, g: Grid) -> None:
     """Bucket robots into square cells of width >= max(comm, sense range) (counting sort;
     robots stay in index order inside a cell)."""
@@ -40,13 +41,14 @@ def build_grid(r: Robots, p: Params, g: Grid) -> None:
     cell_start[0] = 0
 
 
-@njit(cache=True)
-def gather(r: Robots, p: Params, g: Grid, i: int, radius: float) -> int:
-    """Write into ``g.buf`` the indices (ascending) of the robots whose centre is within
+@njit(cache=True, _nrt=False)
+def gather(px: np.ndarray, py: np.ndarray, p: Params, cell_start: np.ndarray,
+           cell_items: np.ndarray, i: int, radius: float, buf: np.ndarray) -> int:
+    """Write into ``buf`` the indices (ascending) of the robots whose centre is within
     ``radius`` (inclusive) of robot ``i``'s, ``i`` itself included; return their count.
-    ``radius`` must not exceed the cell width."""
-    cell_start, cell_items, buf = g.start, g.items, g.buf
-    px, py = r.pos_x, r.pos_y
+    ``radius`` must not exceed the cell width. Arrays are one environment's positions and
+    grid (plain arrays: this runs per robot, and passing whole records costs more than the
+    scan)."""
     cw = p.cell_w
     ncx = p.ncx
     xi = px[i]

@@ -52,7 +52,7 @@ __all__ = ["apply_env", "begin_tick_env", "broadcast_env", "build_grid", "clocks
            "obstacle_ahead", "record_env", "reset_env", "start_env"]
 
 
-@njit(cache=True)
+@njit(cache=True, _nrt=False)
 def reset_env(r: Robots, p: Params, rng: np.ndarray) -> None:
     """Initial state: uniform positions, headings and genomes, y uniform on {-1, +1}."""
     side = p.side
@@ -74,7 +74,7 @@ def reset_env(r: Robots, p: Params, rng: np.ndarray) -> None:
             r.clock[i] = exponential(rng, p.loop_mean)
 
 
-@njit(cache=True)
+@njit(cache=True, _nrt=False)
 def start_env(s: EnvState, p: Params, land: Landscape) -> None:
     """A new episode for one environment: initial robots (:func:`reset_env`), the grid, empty
     inboxes, zeroed metrics, and (compiled landscapes) the f(x_n) cache."""
@@ -85,31 +85,35 @@ def start_env(s: EnvState, p: Params, land: Landscape) -> None:
     s.inbox.has_last[:] = False
     s.metrics[:] = 0.0
     if land.compiled:
-        for i in range(r.genome.shape[0]):
-            r.f_cache[i] = mixture_value(land.ftab, r.genome[i])
+        genome, f_cache, ftab = r.genome, r.f_cache, land.ftab
+        for i in range(genome.shape[0]):
+            f_cache[i] = mixture_value(ftab, genome[i])
 
 
-@njit(cache=True)
-def obstacle_ahead(r: Robots, p: Params, g: Grid, i: int, hx: float, hy: float, tick: int) -> bool:
+@njit(cache=True, _nrt=False)
+def obstacle_ahead(px_all: np.ndarray, py_all: np.ndarray, safe_until: np.ndarray, p: Params,
+                   cell_start: np.ndarray, cell_items: np.ndarray, i: int, hx: float, hy: float,
+                   tick: int) -> bool:
     """True if the point sense_range ahead (unit heading (hx, hy)) lies outside the arena, or
     another robot's centre is within sense_range (and not at distance 0) and within the
     sensing half-angle.
 
-    The neighbour scan is skipped while ``tick < r.safe_until[i]``: each scan records the
+    Arrays are one environment's robot positions and safe_until and its grid (plain arrays:
+    this runs per robot and tick, and a call that passes whole records costs more than the
+    scan). The neighbour scan is skipped while ``tick < safe_until[i]``: each scan records the
     nearest distance d of any robot in the 3 x 3 cell block (capped at the cell width, beyond
     which nobody can be) and, since two robots close in by at most 2 speed dt per tick, no
     robot can be within sense_range for the next (d - r) / (2 speed dt) ticks. The result is
     identical to scanning every tick (tested against the reference simulator)."""
     side = p.side
     rs = p.sense_r
-    px_all, py_all = r.pos_x, r.pos_y
     xi = px_all[i]
     yi = py_all[i]
     px = xi + rs * hx
     py = yi + rs * hy
     if px < 0.0 or px > side or py < 0.0 or py > side:
         return True
-    if tick < r.safe_until[i]:
+    if tick < safe_until[i]:
         return False
     cw = p.cell_w
     ncx = p.ncx
@@ -119,7 +123,6 @@ def obstacle_ahead(r: Robots, p: Params, g: Grid, i: int, hx: float, hy: float, 
     cosa = p.sense_cos
     dmin2 = cw * cw
     hit = False
-    cell_start, cell_items = g.start, g.items
     for gx in range(max(cx - 1, 0), min(cx + 2, ncx)):
         for gy in range(max(cy - 1, 0), min(cy + 2, ncx)):
             c = gx * ncx + gy
@@ -134,11 +137,11 @@ def obstacle_ahead(r: Robots, p: Params, g: Grid, i: int, hx: float, hy: float, 
                     dmin2 = d2
                 if d2 > 0.0 and d2 <= r2 and dx * hx + dy * hy >= cosa * math.sqrt(d2):
                     hit = True
-    r.safe_until[i] = tick + (math.sqrt(dmin2) - rs - 1e-9) / (2.0 * p.speed * p.dt)
+    safe_until[i] = tick + (math.sqrt(dmin2) - rs - 1e-9) / (2.0 * p.speed * p.dt)
     return hit
 
 
-@njit(cache=True)
+@njit(cache=True, _nrt=False)
 def motion_env(r: Robots, p: Params, g: Grid, rng: np.ndarray, tick: int) -> None:
     """Step 1 of a tick: the random-walk state machine of every robot (cos / sin of the
     heading are cached in head_cos / head_sin and refreshed when a turn ends)."""
@@ -148,17 +151,18 @@ def motion_env(r: Robots, p: Params, g: Grid, rng: np.ndarray, tick: int) -> Non
     dturn = p.omega * dt
     side = p.side
     motion, timer, ahead, heading, turn_dir = r.motion, r.motion_timer, r.ahead, r.heading, r.turn_dir
+    px, py, hc, hs, safe = r.pos_x, r.pos_y, r.head_cos, r.head_sin, r.safe_until
+    cs, ci = g.start, g.items
     for i in range(n):
         if motion[i] == L.FORWARD:
-            hit = obstacle_ahead(r, p, g, i, r.head_cos[i], r.head_sin[i], tick)
+            hit = obstacle_ahead(px, py, safe, p, cs, ci, i, hc[i], hs[i], tick)
             ahead[i] = 1.0 if hit else 0.0
         elif timer[i] - dt <= 0.0:
             h = heading[i] + turn_dir[i] * dturn
-            hit = obstacle_ahead(r, p, g, i, math.cos(h), math.sin(h), tick)
+            hit = obstacle_ahead(px, py, safe, p, cs, ci, i, math.cos(h), math.sin(h), tick)
             ahead[i] = 1.0 if hit else 0.0
         else:
             ahead[i] = 0.0
-    px, py, hc, hs = r.pos_x, r.pos_y, r.head_cos, r.head_sin
     for i in range(n):
         if motion[i] == L.FORWARD:
             if ahead[i] != 0.0 or timer[i] <= 0.0:
@@ -182,7 +186,7 @@ def motion_env(r: Robots, p: Params, g: Grid, rng: np.ndarray, tick: int) -> Non
                     timer[i] = p.turn_max * uniform_open(rng)
 
 
-@njit(cache=True)
+@njit(cache=True, _nrt=False)
 def clocks_env(r: Robots, p: Params, tick: int, fires: np.ndarray, rng: np.ndarray) -> int:
     """Step 3: which robots' control loops fire this tick; returns how many."""
     n = r.clock.shape[0]
@@ -206,34 +210,36 @@ def clocks_env(r: Robots, p: Params, tick: int, fires: np.ndarray, rng: np.ndarr
     return count
 
 
-@njit(cache=True)
+@njit(cache=True, _nrt=False)
 def apply_env(s: EnvState, land: Landscape, new_x: np.ndarray, new_y: np.ndarray,
               new_rho: np.ndarray) -> None:
     """Step 6a: firing robots adopt the policy's genome and message fields, clear inboxes."""
     r, fires, count = s.robots, s.fires, s.inbox.count
+    genome, msg_y, msg_rho, f_cache, ftab = r.genome, r.msg_y, r.msg_rho, r.f_cache, land.ftab
     compiled = land.compiled
     for i in range(fires.shape[0]):
         if not fires[i]:
             continue
-        r.genome[i] = new_x[i]
-        r.msg_y[i] = 1.0 if new_y[i] >= 0.0 else -1.0
-        r.msg_rho[i] = new_rho[i]
+        genome[i] = new_x[i]
+        msg_y[i] = 1.0 if new_y[i] >= 0.0 else -1.0
+        msg_rho[i] = new_rho[i]
         count[i] = 0
         if compiled:
-            r.f_cache[i] = mixture_value(land.ftab, new_x[i])
+            f_cache[i] = mixture_value(ftab, new_x[i])
 
 
-@njit(cache=True)
+@njit(cache=True, _nrt=False)
 def record_env(s: EnvState, p: Params, land: Landscape, g_value: float, col: int) -> None:
     """Step 6b: noise-free L, G, F of the true swarm at column ``col`` (0 = reset);
     ``g_value`` is g(xbar) for a landscape that is not compiled."""
-    r, metrics, series, traj = s.robots, s.metrics, s.series, s.traj
-    n = r.genome.shape[0]
+    metrics, series, traj = s.metrics, s.series, s.traj
+    genome, f_cache = s.robots.genome, s.robots.f_cache
+    n = genome.shape[0]
     ls = 0.0
     xs = 0.0
     for i in range(n):
-        ls += r.f_cache[i]
-        xs += r.genome[i]
+        ls += f_cache[i]
+        xs += genome[i]
     xbar = xs / n
     gv = mixture_value(land.gtab, xbar) if land.compiled else g_value
     gs = n * gv
@@ -257,10 +263,10 @@ def record_env(s: EnvState, p: Params, land: Landscape, g_value: float, col: int
         series[L.S_XBAR, col] = xbar
     if traj.shape[0] > 0:
         for i in range(n):
-            traj[col, i] = r.genome[i]
+            traj[col, i] = genome[i]
 
 
-@njit(cache=True)
+@njit(cache=True, _nrt=False)
 def begin_tick_env(s: EnvState, p: Params, land: Landscape, tick: int) -> None:
     """Steps 1-4 of tick ``tick`` for one environment (step 4b only for compiled landscapes:
     otherwise Python computes Pi, then :func:`broadcast_env` runs)."""
@@ -274,7 +280,7 @@ def begin_tick_env(s: EnvState, p: Params, land: Landscape, tick: int) -> None:
         measure_env(s, p, land)
 
 
-@njit(cache=True)
+@njit(cache=True, _nrt=False)
 def end_tick_env(s: EnvState, p: Params, land: Landscape, new_x: np.ndarray, new_y: np.ndarray,
                  new_rho: np.ndarray, tick: int) -> None:
     """Step 6 of tick ``tick`` for a compiled landscape: apply, then record column tick + 1."""

@@ -1,9 +1,10 @@
-"""Index constants of the engine's packed arrays (shared by the compiled kernels and Python).
+"""Storage order of the engine's arrays (kernels read names, :mod:`swarm_ta_env.state`).
 
-Robot state is one float64 array ``robots[B, N_FIELDS, N]`` (field-major, so each field is a
-contiguous row of N robots); parameters are one float64 vector ``params[N_PARAMS]``; per-run
-metrics are ``metrics[B, N_METRICS]``. Keeping them packed keeps kernel signatures short;
-:class:`swarm_ta_env.engine.EngineState` gives every field a name.
+Robot state is stored as one float64 block ``robots[B, N_FIELDS, N]`` (field-major, so each
+field is a contiguous row of N robots); :func:`swarm_ta_env.state.robots_of` names the rows
+for the kernels, and Python-side views (``SwarmEngine.genomes`` ...) index them with these
+constants. Per-run metrics are ``metrics[B, N_METRICS]``, series ``series[B, S, T]``, messages
+``(x, Pi, y, rho)`` in the last axis of the inbox arrays.
 """
 
 # robots[b, FIELD, n]
@@ -31,26 +32,6 @@ N_FIELDS = 20
 
 FORWARD = 0.0
 TURN = 1.0
-
-# params[P]
-P_SIDE = 0
-P_SPEED = 1
-P_OMEGA = 2
-P_SENSE_R = 3
-P_SENSE_COS = 4
-P_FWD_MEAN = 5
-P_TURN_MAX = 6
-P_COMM_R = 7
-P_DT = 8
-P_LOOP_MEAN = 9
-P_SYNC = 10
-P_PERIOD_TICKS = 11
-P_SNAPSHOT = 12
-P_NOISE = 13
-P_W = 14
-P_CELL_W = 15
-P_NCX = 16
-N_PARAMS = 17
 
 # message fields, inbox_msg[b, n, slot, MSG_*] and last_broadcast[b, n, MSG_*]
 M_X = 0

@@ -41,15 +41,17 @@ def register_policy(cls: type, env_view: Callable, act: Callable) -> None:
     """Make NamedTuple class ``cls`` a compiled policy: ``env_view(pol, b)`` returns
     environment b's policy record, ``act(pol_b, s, tick, out)`` fills out float64[3, N] with
     the new (x, y, rho) of environment state ``s`` at tick ``tick`` (only the firing robots'
-    entries are applied). Both are ``@njit`` functions."""
+    entries are applied). Both are ``@njit(cache=True, _nrt=False)`` functions, like every
+    kernel of the tick (see :mod:`swarm_ta_env.state`: a function that returns views must not
+    count references when its callers do not)."""
 
-    @overload(policy_env)
+    @overload(policy_env, jit_options={"_nrt": False})
     def _env(pol, b):
         if getattr(pol, "instance_class", None) is cls:
             return lambda pol, b: env_view(pol, b)
         return None
 
-    @overload(policy_act)
+    @overload(policy_act, jit_options={"_nrt": False})
     def _act(pol, s, tick, out):
         if getattr(pol, "instance_class", None) is cls:
             return lambda pol, s, tick, out: act(pol, s, tick, out)
@@ -65,22 +67,24 @@ class Actions(NamedTuple):
     rho: np.ndarray
 
 
-@njit(cache=True)
+@njit(cache=True, _nrt=False)
 def _actions_env(pol: Actions, b: int) -> Actions:
     return Actions(pol.x[b], pol.y[b], pol.rho[b])
 
 
-@njit(cache=True)
+@njit(cache=True, _nrt=False)
 def _actions_act(pol: Actions, s: EnvState, tick: int, out: np.ndarray) -> None:
-    out[0, :] = pol.x
-    out[1, :] = pol.y
-    out[2, :] = pol.rho
+    x, y, rho = pol.x, pol.y, pol.rho
+    for i in range(x.shape[0]):
+        out[0, i] = x[i]
+        out[1, i] = y[i]
+        out[2, i] = rho[i]
 
 
 register_policy(Actions, _actions_env, _actions_act)
 
 
-@njit(cache=True)
+@njit(cache=True, _nrt=False)
 def run_ticks(s: EnvState, p: Params, land: Landscape, t0: int, t1: int, pol: Any,
               out: np.ndarray) -> None:
     """Run ticks t0 .. t1 - 1 of one environment (compiled landscape) with compiled policy

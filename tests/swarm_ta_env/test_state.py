@@ -30,7 +30,7 @@ def test_params_row_round_trips_through_the_compiled_reader() -> None:
 
 def test_robot_names_are_views_of_the_layout_rows() -> None:
     block = np.arange(L.N_FIELDS * 3, dtype=np.float64).reshape(L.N_FIELDS, 3)
-    r = robots_of(block)
+    r = robots_of.py_func(block)  # compiled without numba's runtime it cannot box views
     assert np.array_equal(r.genome, block[L.GENOME]) and np.array_equal(r.safe_until, block[L.SAFE_UNTIL])
     r.pos_y[1] = -7.0  # a write through a name lands in the block
     assert block[L.POS_Y, 1] == -7.0
