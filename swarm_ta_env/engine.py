@@ -1,7 +1,7 @@
 """The batched engine: B independent environments of N robots, stepped tick by tick.
 
-:class:`SwarmEngine` owns the state arrays (:class:`EngineState`, named per environment by
-:mod:`swarm_ta_env.state`) and drives the compiled kernels. A tick is split where the
+:class:`SwarmEngine` owns the state arrays (:class:`swarm_ta_env.state.EngineState`, named
+per environment by :mod:`swarm_ta_env.state`) and drives the compiled kernels. A tick is split where the
 controller acts::
 
     engine.reset(seeds)                    # one seed per environment
@@ -19,7 +19,6 @@ thin layer on these calls.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, fields
 from typing import Any
 
 import numpy as np
@@ -30,7 +29,7 @@ from swarm_ta_env.config import WorldConfig, check_range
 from swarm_ta_env.metrics import episode_metrics
 from swarm_ta_env.rng import seed_states
 from swarm_ta_env.scenarios import GaussianMixture, Scenario, make_scenario
-from swarm_ta_env.state import Params, params_row
+from swarm_ta_env.state import EngineState, Params, params_row
 
 _EMPTY_TABLE = np.zeros((1, 3), dtype=np.float64)
 
@@ -47,74 +46,6 @@ def build_params(world: WorldConfig, scenario: Scenario, w: float) -> np.ndarray
         dt=world.dt_s, loop_mean=world.loop_mean_s, sync=world.control == "sync",
         period_ticks=world.control_period_ticks, snapshot=world.message_model == "snapshot",
         noise=scenario.noise_std, w=w, cell_w=world.arena_side_m / ncx, ncx=ncx))
-
-
-@dataclass
-class EngineState:
-    """All arrays of a batch (B environments, N robots, C inbox slots, T = ticks + 1), in the
-    order of :class:`swarm_ta_env.state.BatchArrays` (the kernels' names for them).
-
-    robots: float64[B, N_FIELDS, N], environment b's fields are the rows of robots[b]
-    (:class:`swarm_ta_env.state.Robots` names them; row order in :mod:`layout`);
-    fires: bool[B, N]; rng: uint64[B, 4] engine streams; inbox_n: int32[B, N] messages held
-    (M); inbox_src: int32[B, N, C] sender of each slot; inbox_msg: float64[B, N, C, 4]
-    (x, Pi, y, rho); last_bcast: float64[B, N, 4]; has_bcast: bool[B, N];
-    metrics: float64[B, N_METRICS]; series: float64[B, S, T] (F, and L, G, xbar when
-    recorded); traj: float64[B, T or 0, N]; ticks: int64[B] ticks completed per environment;
-    params: float64[B, N_PARAMS] rows of Params; ftab / gtab: float64[B, K, 3] landscape
-    tables; cell_start / cell_items / cell_of / buf: neighbour-grid scratch.
-    """
-
-    robots: np.ndarray
-    fires: np.ndarray
-    rng: np.ndarray
-    cell_start: np.ndarray
-    cell_items: np.ndarray
-    cell_of: np.ndarray
-    inbox_n: np.ndarray
-    inbox_src: np.ndarray
-    inbox_msg: np.ndarray
-    last_bcast: np.ndarray
-    has_bcast: np.ndarray
-    buf: np.ndarray
-    metrics: np.ndarray
-    series: np.ndarray
-    traj: np.ndarray
-    ticks: np.ndarray
-    params: np.ndarray
-    ftab: np.ndarray
-    gtab: np.ndarray
-
-    @classmethod
-    def allocate(cls, n_envs: int, world: WorldConfig, ncell: int, n_cols: int,
-                 record_series: bool, record_genomes: bool, params: np.ndarray,
-                 ftab: np.ndarray, gtab: np.ndarray) -> EngineState:
-        B, N, C = n_envs, world.n_robots, world.resolved_inbox_capacity
-        return cls(
-            robots=np.zeros((B, L.N_FIELDS, N)),
-            fires=np.zeros((B, N), dtype=np.bool_),
-            rng=np.zeros((B, 4), dtype=np.uint64),
-            cell_start=np.zeros((B, ncell + 1), dtype=np.int32),
-            cell_items=np.zeros((B, N), dtype=np.int32),
-            cell_of=np.zeros((B, N), dtype=np.int32),
-            inbox_n=np.zeros((B, N), dtype=np.int32),
-            inbox_src=np.zeros((B, N, C), dtype=np.int32),
-            inbox_msg=np.zeros((B, N, C, L.N_MSG)),
-            last_bcast=np.zeros((B, N, L.N_MSG)),
-            has_bcast=np.zeros((B, N), dtype=np.bool_),
-            buf=np.zeros((B, N), dtype=np.int32),
-            metrics=np.zeros((B, L.N_METRICS)),
-            series=np.zeros((B, 4 if record_series else 1, n_cols)),
-            traj=np.zeros((B, n_cols if record_genomes else 0, N)),
-            ticks=np.zeros(B, dtype=np.int64),
-            params=np.ascontiguousarray(np.tile(params, (B, 1))),
-            ftab=np.ascontiguousarray(np.tile(ftab, (B, 1, 1))),
-            gtab=np.ascontiguousarray(np.tile(gtab, (B, 1, 1))),
-        )
-
-    def arrays(self) -> tuple[np.ndarray, ...]:
-        """The arrays in :class:`BatchArrays` order, as the kernels take them (``*arrays``)."""
-        return tuple(getattr(self, f.name) for f in fields(self))
 
 
 class SwarmEngine:
@@ -155,37 +86,63 @@ class SwarmEngine:
         self._g_buf = np.zeros(self.n_envs)
         self._out = np.zeros((self.n_envs, 3, self.n_robots))
         self.seeds: list[int] = []
+        self._tick_envs = self._all  # environments stepped by the tick begun last
+        self._lockstep = True  # every environment on the same tick (no partial reset since)
         self._in_tick = False
         self._ready = False
 
     # ------------------------------------------------------------------ stepping
-    def reset(self, seeds: int | list[int] | np.ndarray) -> None:
-        """Start new episodes; ``seeds`` has one non-negative integer per environment."""
+    def reset(self, seeds: int | list[int] | np.ndarray, envs: list[int] | np.ndarray | None = None) -> None:
+        """Start new episodes: in every environment (``seeds`` has one non-negative integer
+        per environment), or only in environments ``envs`` (distinct indices, one seed each;
+        the others keep running, on their own clocks: see :attr:`ticks` and :attr:`dones`)."""
         seeds = [int(seeds)] if np.isscalar(seeds) else [int(s) for s in seeds]
-        if len(seeds) != self.n_envs:
-            raise ValueError(f"reset needs {self.n_envs} seeds (one per environment), got {len(seeds)}")
+        if envs is None:
+            idx = self._all
+            if len(seeds) != self.n_envs:
+                raise ValueError(f"reset needs {self.n_envs} seeds (one per environment), got {len(seeds)}")
+        else:
+            idx = np.asarray(envs, dtype=np.int64).reshape(-1)
+            if idx.size == 0 or np.unique(idx).size != idx.size or idx.min() < 0 or idx.max() >= self.n_envs:
+                raise ValueError(f"envs must be distinct indices in [0, {self.n_envs - 1}], got {list(envs)}")
+            if len(seeds) != idx.size:
+                raise ValueError(f"reset of {idx.size} environments needs {idx.size} seeds, got {len(seeds)}")
+            if not self._ready or self._in_tick:
+                raise RuntimeError("a partial reset needs a reset engine and an ended tick")
         s = self.state
-        s.rng[:], _ = seed_states(seeds)
-        self.seeds = seeds
-        BK.reset_batch(self._all, self.compiled, *self._args)
+        s.rng[idx], _ = seed_states(seeds)
+        if envs is None:
+            self.seeds = seeds
+        else:
+            for b, seed in zip(idx.tolist(), seeds, strict=True):
+                self.seeds[b] = seed
+        BK.reset_batch(idx, self.compiled, *self._args)
         if not self.compiled:
-            s.robots[:, L.F_CACHE, :] = self._f(s.robots[:, L.GENOME, :])
-        s.series[:] = 0.0
-        s.fires[:] = False
-        s.ticks[:] = 0
+            s.robots[idx, L.F_CACHE, :] = self._f(s.robots[idx, L.GENOME, :])
+        s.series[idx] = 0.0
+        s.fires[idx] = False
+        s.ticks[idx] = 0
+        self._lockstep = envs is None or bool(np.all(s.ticks == s.ticks[0]))
         self._in_tick = False
         self._ready = True
-        self._record()
+        self._record(idx)
 
     def begin_tick(self) -> np.ndarray:
         """Move the robots, fire control loops, measure Pi and deliver messages; return the
         bool[B, N] mask of robots whose loop fires (a view, valid until :meth:`end_tick`)."""
         if not self._ready or self._in_tick or self.done:
             raise RuntimeError("begin_tick needs a reset engine, an ended previous tick and ticks left")
-        BK.begin_tick_batch(self._all, self.compiled, *self._args)
+        idx = self._all
+        if not self._lockstep:  # environments whose episode has ended sit this tick out
+            s = self.state
+            running = s.ticks < self.n_ticks
+            s.fires[~running] = False
+            idx = np.flatnonzero(running)
+        self._tick_envs = idx
+        BK.begin_tick_batch(idx, self.compiled, *self._args)
         if not self.compiled:
             self._measure_in_python()
-            BK.broadcast_batch(self._all, *self._args)
+            BK.broadcast_batch(idx, *self._args)
         self._in_tick = True
         return self.state.fires
 
@@ -202,14 +159,15 @@ class SwarmEngine:
         if new_x.shape != shape or new_y.shape != shape or new_rho.shape != shape:
             raise ValueError(f"end_tick needs arrays of shape {shape}, got {new_x.shape}, "
                              f"{new_y.shape}, {new_rho.shape}")
+        idx = self._tick_envs
         if self.compiled:  # apply and record in one kernel launch
-            BK.end_tick_batch(self._all, new_x, new_y, new_rho, *self._args)
+            BK.end_tick_batch(idx, new_x, new_y, new_rho, *self._args)
         else:
-            BK.apply_batch(self._all, False, new_x, new_y, new_rho, *self._args)
+            BK.apply_batch(idx, False, new_x, new_y, new_rho, *self._args)
             fc = s.robots[:, L.F_CACHE, :]  # a view: assigning through it writes the state
             fc[s.fires] = self._f(s.robots[:, L.GENOME, :][s.fires])
-            s.ticks += 1
-            self._record()
+            s.ticks[idx] += 1
+            self._record(idx)
         self._in_tick = False
 
     def run(self, policy: Any, until: int | None = None) -> None:
@@ -220,7 +178,8 @@ class SwarmEngine:
         stop = self.n_ticks if until is None else int(until)
         if not self.compiled:
             raise ValueError("run needs a scenario whose f and g are GaussianMixture objects")
-        if self._in_tick or not self._ready or not self.tick <= stop <= self.n_ticks:
+        low = self.tick if self._lockstep else 0  # environments already past ``stop`` wait
+        if self._in_tick or not self._ready or not low <= stop <= self.n_ticks:
             raise RuntimeError(f"cannot run from tick {self.tick} to {stop} (in a tick, not reset, "
                                f"or past the episode's {self.n_ticks} ticks)")
         BK.run_batch(self._all, policy, stop, self._out, *self._args)
@@ -252,13 +211,13 @@ class SwarmEngine:
         s.params[:, Params._fields.index("w")] = w
         self._args = s.arrays()
 
-    def _record(self) -> None:
+    def _record(self, idx: np.ndarray) -> None:
         s = self.state
         if not self.compiled:
             # summed in index order, as record_env sums it for xbar(t) (numpy's sum is pairwise)
-            xbar = np.cumsum(s.robots[:, L.GENOME, :], axis=1)[:, -1] / self.n_robots
-            self._g_buf[:] = self._g(xbar)
-        BK.record_batch(self._all, self.compiled, self._g_buf, *self._args)
+            xbar = np.cumsum(s.robots[idx, L.GENOME, :], axis=1)[:, -1] / self.n_robots
+            self._g_buf[idx] = self._g(xbar)
+        BK.record_batch(idx, self.compiled, self._g_buf, *self._args)
 
     def _measure_in_python(self) -> None:
         s = self.state
@@ -283,20 +242,32 @@ class SwarmEngine:
         if self._in_tick or not self._ready or not self.tick <= tick <= self.n_ticks:
             raise RuntimeError(f"cannot mark ticks run up to {tick} from tick {self.tick}")
         self.state.ticks[:] = int(tick)
+        self._lockstep = True
+
+    @property
+    def ticks(self) -> np.ndarray:
+        """Ticks completed in each environment's current episode, int64[B] (a copy)."""
+        return self.state.ticks.copy()
 
     @property
     def tick(self) -> int:
-        """Ticks completed in the current episodes."""
-        return int(self.state.ticks[0])
+        """Ticks completed in the current episodes (the largest, once partial resets have put
+        environments on different clocks)."""
+        return int(self.state.ticks[0]) if self._lockstep else int(self.state.ticks.max())
+
+    @property
+    def dones(self) -> np.ndarray:
+        """bool[B]: True for each environment whose episode's ticks have all run."""
+        return self.state.ticks >= self.n_ticks
 
     @property
     def done(self) -> bool:
-        """True once the episode's ticks have all run."""
-        return self.tick >= self.n_ticks
+        """True once every environment's episode has run all its ticks."""
+        return self.tick >= self.n_ticks if self._lockstep else bool(self.dones.all())
 
     @property
     def time_s(self) -> float:
-        """Simulated time of the completed ticks."""
+        """Simulated time of the completed ticks (of :attr:`tick`)."""
         return self.tick * self.world.dt_s
 
     # ------------------------------------------------------------------ views [B, N]
@@ -353,8 +324,13 @@ class SwarmEngine:
     def episode_metrics(self) -> dict[str, np.ndarray]:
         """SPEC section 5 metrics of every environment (arrays of length B)."""
         s = self.state
-        return episode_metrics(s.metrics, s.series[:, L.S_F, : self.tick + 1], self.genomes,
-                               self.world.dt_s, self.tick, self.n_robots)
+        if self._lockstep:
+            return episode_metrics(s.metrics, s.series[:, L.S_F, : self.tick + 1], self.genomes,
+                                   self.world.dt_s, self.tick, self.n_robots)
+        rows = [episode_metrics(s.metrics[b:b + 1], s.series[b:b + 1, L.S_F, : k + 1],
+                                self.genomes[b:b + 1], self.world.dt_s, k, self.n_robots)
+                for b, k in enumerate(s.ticks.tolist())]
+        return {name: np.concatenate([r[name] for r in rows]) for name in rows[0]}
 
     def config_dict(self) -> dict[str, Any]:
         """World fields plus scenario name, noise and w (for results tables)."""

@@ -4,23 +4,34 @@ numba): one environment's state is an :class:`EnvState` of named arrays, its set
 ``begin_tick_env(s, p, land, tick)`` and ``s.robots.pos_x[i]``.
 
 Storage: a batch of B environments keeps each kind of array once, with a leading B axis
-(:class:`BatchArrays`, the same arrays as :class:`swarm_ta_env.engine.EngineState`); the
+(:class:`EngineState` in Python, :class:`BatchArrays` in compiled code: the same arrays); the
 robots' 20 fields of environment b are the rows of one block ``robots[b]`` (float64[20, N]),
 so every field is contiguous over robots and one environment's fields sit together in memory.
 :func:`env_of` cuts the per-environment record out of the batch (views, no copies) inside the
 compiled code; Python passes the batch as plain arrays (``kernel(*state.arrays())``), which
 numba's dispatcher types fast. The field order of the block is :mod:`swarm_ta_env.layout`'s,
 which only this module and Python-side views use.
+
+Reference counts: the kernels of the tick (this module's record builders, kernels, grid,
+comms, ticks and the per-environment batch helpers) are compiled with ``_nrt=False``, numba's
+switch for its runtime. They never allocate; with it on, every array of a record passed to a
+function is reference-counted on entry and exit (atomic operations), which cost more than the
+physics (measured: the fused path 1.8x slower at N = 20). The arrays stay owned by Python
+(:class:`EngineState`); a function that returns views of them must be compiled the same way,
+or the counts it adds are never released. Called from Python, these functions return the
+parent array where a view is expected, so tests call their ``py_func``.
 """
 
 from __future__ import annotations
 
+from dataclasses import dataclass, fields
 from typing import NamedTuple
 
 import numpy as np
 from numba import njit
 
 from swarm_ta_env import layout as L
+from swarm_ta_env.config import WorldConfig
 
 
 class Robots(NamedTuple):
@@ -119,8 +130,8 @@ class Landscape(NamedTuple):
 
 
 class BatchArrays(NamedTuple):
-    """The arrays of a batch, leading axis B, in :class:`swarm_ta_env.engine.EngineState`'s
-    order (the compiled side's name for the arrays Python passes as ``*state.arrays()``)."""
+    """The arrays of a batch, leading axis B, in :class:`EngineState`'s order (the compiled
+    side's name for the arrays Python passes as ``*state.arrays()``)."""
 
     robots: np.ndarray  # float64[B, N_FIELDS, N]
     fires: np.ndarray
@@ -143,12 +154,80 @@ class BatchArrays(NamedTuple):
     gtab: np.ndarray  # float64[B, K, 3]
 
 
+@dataclass
+class EngineState:
+    """All arrays of a batch (B environments, N robots, C inbox slots, T = ticks + 1), in the
+    order of :class:`BatchArrays` (the kernels' names for them).
+
+    robots: float64[B, N_FIELDS, N], environment b's fields are the rows of robots[b]
+    (:class:`Robots` names them; row order in :mod:`layout`);
+    fires: bool[B, N]; rng: uint64[B, 4] engine streams; inbox_n: int32[B, N] messages held
+    (M); inbox_src: int32[B, N, C] sender of each slot; inbox_msg: float64[B, N, C, 4]
+    (x, Pi, y, rho); last_bcast: float64[B, N, 4]; has_bcast: bool[B, N];
+    metrics: float64[B, N_METRICS]; series: float64[B, S, T] (F, and L, G, xbar when
+    recorded); traj: float64[B, T or 0, N]; ticks: int64[B] ticks completed per environment;
+    params: float64[B, N_PARAMS] rows of Params; ftab / gtab: float64[B, K, 3] landscape
+    tables; cell_start / cell_items / cell_of / buf: neighbour-grid scratch.
+    """
+
+    robots: np.ndarray
+    fires: np.ndarray
+    rng: np.ndarray
+    cell_start: np.ndarray
+    cell_items: np.ndarray
+    cell_of: np.ndarray
+    inbox_n: np.ndarray
+    inbox_src: np.ndarray
+    inbox_msg: np.ndarray
+    last_bcast: np.ndarray
+    has_bcast: np.ndarray
+    buf: np.ndarray
+    metrics: np.ndarray
+    series: np.ndarray
+    traj: np.ndarray
+    ticks: np.ndarray
+    params: np.ndarray
+    ftab: np.ndarray
+    gtab: np.ndarray
+
+    @classmethod
+    def allocate(cls, n_envs: int, world: WorldConfig, ncell: int, n_cols: int,
+                 record_series: bool, record_genomes: bool, params: np.ndarray,
+                 ftab: np.ndarray, gtab: np.ndarray) -> EngineState:
+        B, N, C = n_envs, world.n_robots, world.resolved_inbox_capacity
+        return cls(
+            robots=np.zeros((B, L.N_FIELDS, N)),
+            fires=np.zeros((B, N), dtype=np.bool_),
+            rng=np.zeros((B, 4), dtype=np.uint64),
+            cell_start=np.zeros((B, ncell + 1), dtype=np.int32),
+            cell_items=np.zeros((B, N), dtype=np.int32),
+            cell_of=np.zeros((B, N), dtype=np.int32),
+            inbox_n=np.zeros((B, N), dtype=np.int32),
+            inbox_src=np.zeros((B, N, C), dtype=np.int32),
+            inbox_msg=np.zeros((B, N, C, L.N_MSG)),
+            last_bcast=np.zeros((B, N, L.N_MSG)),
+            has_bcast=np.zeros((B, N), dtype=np.bool_),
+            buf=np.zeros((B, N), dtype=np.int32),
+            metrics=np.zeros((B, L.N_METRICS)),
+            series=np.zeros((B, 4 if record_series else 1, n_cols)),
+            traj=np.zeros((B, n_cols if record_genomes else 0, N)),
+            ticks=np.zeros(B, dtype=np.int64),
+            params=np.ascontiguousarray(np.tile(params, (B, 1))),
+            ftab=np.ascontiguousarray(np.tile(ftab, (B, 1, 1))),
+            gtab=np.ascontiguousarray(np.tile(gtab, (B, 1, 1))),
+        )
+
+    def arrays(self) -> tuple[np.ndarray, ...]:
+        """The arrays in :class:`BatchArrays` order, as the kernels take them (``*arrays``)."""
+        return tuple(getattr(self, f.name) for f in fields(self))
+
+
 def params_row(p: Params) -> np.ndarray:
     """float64[N_PARAMS]: ``p`` in field order (bools as 0 / 1), as :func:`params_of` reads it."""
     return np.array([float(v) for v in p], dtype=np.float64)
 
 
-@njit(cache=True)
+@njit(cache=True, _nrt=False)
 def params_of(row: np.ndarray) -> Params:
     """The :class:`Params` of a row written by :func:`params_row`."""
     return Params(side=row[0], speed=row[1], omega=row[2], sense_r=row[3], sense_cos=row[4],
@@ -157,7 +236,7 @@ def params_of(row: np.ndarray) -> Params:
                   noise=row[13], w=row[14], cell_w=row[15], ncx=int(row[16]))
 
 
-@njit(cache=True)
+@njit(cache=True, _nrt=False)
 def robots_of(R: np.ndarray) -> Robots:
     """Named views of one environment's block ``R`` (float64[N_FIELDS, N])."""
     return Robots(pos_x=R[L.POS_X], pos_y=R[L.POS_Y], heading=R[L.HEADING], motion=R[L.MOTION],
@@ -168,7 +247,7 @@ def robots_of(R: np.ndarray) -> Robots:
                   head_cos=R[L.HEAD_COS], head_sin=R[L.HEAD_SIN], safe_until=R[L.SAFE_UNTIL])
 
 
-@njit(cache=True)
+@njit(cache=True, _nrt=False)
 def env_of(st: BatchArrays, b: int) -> EnvState:
     """Environment ``b``'s :class:`EnvState` (views into the batch arrays)."""
     return EnvState(robots=robots_of(st.robots[b]), fires=st.fires[b], rng=st.rng[b],
@@ -178,7 +257,7 @@ def env_of(st: BatchArrays, b: int) -> EnvState:
                     metrics=st.metrics[b], series=st.series[b], traj=st.traj[b])
 
 
-@njit(cache=True)
+@njit(cache=True, _nrt=False)
 def landscape_of(st: BatchArrays, b: int, compiled: bool) -> Landscape:
     """Environment ``b``'s :class:`Landscape`."""
     return Landscape(st.ftab[b], st.gtab[b], compiled)
