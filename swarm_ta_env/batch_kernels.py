@@ -10,7 +10,10 @@ clock is ``ticks[b]`` (completed ticks).
 
 from __future__ import annotations
 
-from numba import njit, prange
+from typing import Any
+
+from numba import njit, prange, typeof
+from numba.core import types
 
 from swarm_ta_env import layout as L
 from swarm_ta_env.kernels import apply_env, begin_tick_env, broadcast_env, end_tick_env, record_env, start_env
@@ -143,3 +146,24 @@ def run_batch(envs, pol, stop, out, *arrays):
     else:
         for a in prange(n):
             _run(arrays, envs[a], pol, stop, out)
+
+
+class Launcher:
+    """Calls one batch kernel with an engine's arrays, skipping numba's per-call typing once
+    the kernel is compiled for their types (an engine's arrays never change type). Typing the
+    19 arrays of a batch costs about 2 us per call, more than a tick of 20 robots; the
+    compiled entry point takes the arrays as one tuple."""
+
+    def __init__(self, kernel: Any) -> None:
+        self.kernel = kernel
+        self.entry: Any = None
+
+    def __call__(self, *args: Any, arrays: tuple) -> None:
+        """``kernel(*args, *arrays)``."""
+        if self.entry is not None:
+            self.entry(*args, arrays)
+            return
+        self.kernel(*args, *arrays)  # compiles or loads from the cache, and runs
+        sig = (*(typeof(a) for a in args), types.BaseTuple.from_types([typeof(a) for a in arrays]))
+        result = self.kernel.overloads.get(sig)
+        self.entry = None if result is None else result.entry_point

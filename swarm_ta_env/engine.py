@@ -82,12 +82,15 @@ class SwarmEngine:
             params, f.table if isinstance(f, GaussianMixture) else _EMPTY_TABLE,
             g.table if isinstance(g, GaussianMixture) else _EMPTY_TABLE)
         self._args = self.state.arrays()
+        self._begin_k = BK.Launcher(BK.begin_tick_batch)  # the two calls of every tick
+        self._end_k = BK.Launcher(BK.end_tick_batch)
         self._all = np.arange(self.n_envs, dtype=np.int64)
         self._g_buf = np.zeros(self.n_envs)
         self._out = np.zeros((self.n_envs, 3, self.n_robots))
         self.seeds: list[int] = []
         self._tick_envs = self._all  # environments stepped by the tick begun last
         self._lockstep = True  # every environment on the same tick (no partial reset since)
+        self._tick = 0  # that tick, while in lockstep (a Python int: read every tick)
         self._in_tick = False
         self._ready = False
 
@@ -123,6 +126,7 @@ class SwarmEngine:
         s.fires[idx] = False
         s.ticks[idx] = 0
         self._lockstep = envs is None or bool(np.all(s.ticks == s.ticks[0]))
+        self._tick = int(s.ticks[0])
         self._in_tick = False
         self._ready = True
         self._record(idx)
@@ -139,7 +143,7 @@ class SwarmEngine:
             s.fires[~running] = False
             idx = np.flatnonzero(running)
         self._tick_envs = idx
-        BK.begin_tick_batch(idx, self.compiled, *self._args)
+        self._begin_k(idx, self.compiled, arrays=self._args)
         if not self.compiled:
             self._measure_in_python()
             BK.broadcast_batch(idx, *self._args)
@@ -161,13 +165,14 @@ class SwarmEngine:
                              f"{new_y.shape}, {new_rho.shape}")
         idx = self._tick_envs
         if self.compiled:  # apply and record in one kernel launch
-            BK.end_tick_batch(idx, new_x, new_y, new_rho, *self._args)
+            self._end_k(idx, new_x, new_y, new_rho, arrays=self._args)
         else:
             BK.apply_batch(idx, False, new_x, new_y, new_rho, *self._args)
             fc = s.robots[:, L.F_CACHE, :]  # a view: assigning through it writes the state
             fc[s.fires] = self._f(s.robots[:, L.GENOME, :][s.fires])
             s.ticks[idx] += 1
             self._record(idx)
+        self._tick += 1  # meaningful in lockstep only
         self._in_tick = False
 
     def run(self, policy: Any, until: int | None = None) -> None:
@@ -183,6 +188,7 @@ class SwarmEngine:
             raise RuntimeError(f"cannot run from tick {self.tick} to {stop} (in a tick, not reset, "
                                f"or past the episode's {self.n_ticks} ticks)")
         BK.run_batch(self._all, policy, stop, self._out, *self._args)
+        self._tick = max(self._tick, stop)
 
     def set_landscapes(self, f_tables: np.ndarray, g_tables: np.ndarray, w: np.ndarray) -> None:
         """Give every environment its own f, g (GaussianMixture tables float64[B, K, 3] of
@@ -243,6 +249,7 @@ class SwarmEngine:
             raise RuntimeError(f"cannot mark ticks run up to {tick} from tick {self.tick}")
         self.state.ticks[:] = int(tick)
         self._lockstep = True
+        self._tick = int(tick)
 
     @property
     def ticks(self) -> np.ndarray:
@@ -253,7 +260,7 @@ class SwarmEngine:
     def tick(self) -> int:
         """Ticks completed in the current episodes (the largest, once partial resets have put
         environments on different clocks)."""
-        return int(self.state.ticks[0]) if self._lockstep else int(self.state.ticks.max())
+        return self._tick if self._lockstep else int(self.state.ticks.max())
 
     @property
     def dones(self) -> np.ndarray:
@@ -263,7 +270,7 @@ class SwarmEngine:
     @property
     def done(self) -> bool:
         """True once every environment's episode has run all its ticks."""
-        return self.tick >= self.n_ticks if self._lockstep else bool(self.dones.all())
+        return self._tick >= self.n_ticks if self._lockstep else bool(self.dones.all())
 
     @property
     def time_s(self) -> float:
