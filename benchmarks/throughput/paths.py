@@ -110,10 +110,8 @@ def _state_bytes(engine: SwarmEngine) -> int:
 
 def _fused_loop(world: WorldConfig, B: int, algorithm: str, scenario: str, w: float,
                 seconds: float, min_ticks: int, cap: float) -> tuple[int, int, float, float, int]:
-    # The fused kernel runs an episode to its end, so a run of k < n_ticks ticks starts, after a
-    # reset, from ``mark_ticks_run(n_ticks - k)`` (the tick index only numbers the recorded
-    # columns and drives sync clocks). One engine serves every run, its pages touched by an
-    # untimed probe run whose rate sets k to fill ``seconds``.
+    # A run of k <= n_ticks ticks is a reset and ``run_fused(..., until=k)``. One engine serves
+    # every run, its pages touched by an untimed probe run whose rate sets k to fill ``seconds``.
     engine = SwarmEngine(world, scenario, w, B)
     policy = make_policy(algorithm)
     seeds = list(range(B))
@@ -123,9 +121,8 @@ def _fused_loop(world: WorldConfig, B: int, algorithm: str, scenario: str, w: fl
         cpu0, t0 = time.process_time(), time.perf_counter()
         engine.reset(seeds)
         policy.reset(B, world.n_robots, seeds)
-        engine.mark_ticks_run(n - k)
-        run_fused(engine, policy)  # type: ignore[arg-type]
-        return engine.tick - (n - k), time.perf_counter() - t0, time.process_time() - cpu0
+        run_fused(engine, policy, until=k)  # type: ignore[arg-type]
+        return engine.tick, time.perf_counter() - t0, time.process_time() - cpu0
 
     ran, dt, _ = run(int(min(2, n, cap)))
     ticks = episodes = 0

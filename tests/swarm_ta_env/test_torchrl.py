@@ -184,9 +184,6 @@ def test_reset_masks():
     env.set_seed(5)
     again = env.reset(TensorDict({"_reset": torch.ones(3, 1, dtype=torch.bool)}, batch_size=[3]))
     assert torch.equal(first, again["robots", "observation"])
-    with pytest.raises(NotImplementedError, match=r"partial reset of environments \[1\] out of 3.*"
-                                                   r"per-environment reset"):
-        env.reset(TensorDict({"_reset": torch.tensor([[False], [True], [False]])}, batch_size=[3]))
     # an all-False mask resets nothing (EnvBase._reset is the hook TorchRL calls with the mask;
     # EnvBase.reset then fills the not-reset entries from its input tensordict)
     none = env._reset(TensorDict({"_reset": torch.zeros(3, 1, dtype=torch.bool)}, batch_size=[3]))
@@ -194,6 +191,46 @@ def test_reset_masks():
     fresh = make_env(3, **SMALL)
     with pytest.raises(RuntimeError, match="call reset"):
         fresh.step(fresh.full_action_spec.rand())
+
+
+def test_partial_reset_restarts_one_env_on_its_own_clock():
+    # env 1 is reset after 7 of 20 ticks: envs 0 and 2 carry on undisturbed, env 1 runs exactly
+    # the lone episode of its new seed (the PettingZoo env with that seed, same actions), and
+    # its episode ends 7 steps after the others'
+    kw = {"n_robots": 5, "duration_s": 0.2, **RAW64}
+    env, ref = make_env(3, seed=5, **kw), make_env(3, seed=5, **kw)
+    td, td_ref = env.reset(), ref.reset()
+    rng = np.random.default_rng(0)
+
+    def act(n_envs: int) -> torch.Tensor:
+        a = np.stack([rng.uniform(0, 1, (n_envs, 5)), rng.uniform(-1, 1, (n_envs, 5)),
+                      rng.normal(0, 1, (n_envs, 5))], -1)
+        return torch.from_numpy(a)
+
+    for _ in range(7):
+        a = act(3)
+        td = env.step(td.set(("robots", "action"), a))["next"]
+        td_ref = ref.step(td_ref.set(("robots", "action"), a.clone()))["next"]
+    # _reset is TorchRL's hook (EnvBase.reset would fill envs 0 and 2 from its input)
+    out = env._reset(TensorDict({"_reset": torch.tensor([[False], [True], [False]])}, batch_size=[3]))
+    obs = out["robots", "observation"]
+    assert torch.equal(obs[[0, 2]], td_ref["robots", "observation"][[0, 2]])
+    lone = stav0.parallel_env(**kw)
+    o, _ = lone.reset(seed=env.last_seeds[1])
+    agents = lone.possible_agents
+    assert torch.equal(obs[1], torch.from_numpy(np.stack([o[x] for x in agents])))
+    td = out
+    for k in range(20):
+        a = act(3)
+        if k < 13:
+            td_ref = ref.step(td_ref.set(("robots", "action"), a.clone()))["next"]
+        td = env.step(td.set(("robots", "action"), a))["next"]
+        o, r, *_ = lone.step({x: a[1, i].numpy() for i, x in enumerate(agents)})
+        assert torch.equal(td["robots", "observation"][1], torch.from_numpy(np.stack([o[x] for x in agents])))
+        assert np.array_equal(td["robots", "reward"][1, :, 0].numpy(), np.array([r[x] for x in agents]))
+        if k < 13:
+            assert torch.equal(td["robots", "observation"][[0, 2]], td_ref["robots", "observation"][[0, 2]])
+        assert td["done"][:, 0].tolist() == [k >= 12, k == 19, k >= 12]
 
 
 def test_ticks_per_step_equals_frame_skip_and_gives_one_decision_per_sync_loop():
