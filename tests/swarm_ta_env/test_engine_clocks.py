@@ -86,6 +86,26 @@ def test_partial_reset_checks_its_arguments() -> None:
         e.reset([1], envs=[2])
     with pytest.raises(ValueError, match="needs 2 seeds"):
         e.reset([1], envs=[0, 1])
+
+
+@pytest.mark.parametrize("scenario", ["scenario2_noisy", USER])
+def test_partial_reset_inside_a_tick_begins_the_restarted_episode_there(scenario) -> None:
+    # TorchRL resets a done env while the others wait for their actions (inside a tick): the
+    # restarted env begins its tick 0 there, and still runs exactly its seed's lone episode
+    e = SwarmEngine(WORLD, scenario, 0.4, 2, record_series=True)
+    e.reset([0, 1])
+    for _ in range(17):
+        e.begin_tick()
+        e.end_tick(*toy_actions(e))
     e.begin_tick()
-    with pytest.raises(RuntimeError, match="ended tick"):
-        e.reset([3], envs=[1])
+    e.reset([3], envs=[1])
+    assert e.in_tick and e.ticks.tolist() == [17, 0]
+    while not e.dones[1]:
+        e.end_tick(*toy_actions(e))
+        if not e.dones[1]:
+            e.begin_tick()
+    alone, other = run_alone(scenario, 3), run_alone(scenario, 0)
+    assert np.array_equal(e.genomes[1], alone.genomes[0])
+    assert np.array_equal(e.state.series[1], alone.state.series[0])
+    assert e.episode_metrics()["peak_total"][1] == alone.episode_metrics()["peak_total"][0]
+    assert np.array_equal(e.state.series[0], other.state.series[0])  # env 0 ended undisturbed
