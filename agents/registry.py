@@ -1,7 +1,8 @@
 """Policies by name: the one explicit table of every controller.
 
 ``make_policy("biobjective_ee", sigma_exp=0.05)``; ``make_policy("sb3:model.zip")`` loads a
-trained stable-baselines3 model (needs the ``rl`` extra).
+trained stable-baselines3 model (needs the ``rl`` extra); ``make_policy("torchrl:model.pt")`` a
+MAPPO / IPPO model of :mod:`agents.learned.marl` (needs the ``marl`` extra).
 """
 
 from __future__ import annotations
@@ -23,6 +24,7 @@ POLICIES: dict[str, Callable[..., Policy]] = {
 }
 PAPER_ALGORITHMS = ("individual_random_walk", "baseline_ee", "affinity_ee", "biobjective_ee")
 SB3_PREFIX = "sb3:"
+TORCHRL_PREFIX = "torchrl:"
 
 
 def policy_names() -> list[str]:
@@ -40,6 +42,11 @@ def make_policy(name: str | Policy, **kwargs: Any) -> Policy:
         from agents.learned.policy import load_sb3_policy  # optional extra
 
         return load_sb3_policy(name[len(SB3_PREFIX):], **kwargs)
+    if isinstance(name, str) and name.startswith(TORCHRL_PREFIX):
+        from agents.learned.marl.policy import load_torchrl_policy  # optional marl extra
+
+        return load_torchrl_policy(name[len(TORCHRL_PREFIX):], **kwargs)
     if name not in POLICIES:
-        raise ValueError(f"unknown algorithm {name!r}; known: {', '.join(POLICIES)}, or sb3:MODEL.zip")
+        raise ValueError(f"unknown algorithm {name!r}; known: {', '.join(POLICIES)}, or sb3:MODEL.zip, "
+                         "torchrl:MODEL.pt")
     return POLICIES[name](**kwargs)

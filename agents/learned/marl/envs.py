@@ -1,0 +1,109 @@
+"""The MARL training env behind ONE function, and the per-robot random code.
+
+:func:`make_train_env` returns a batched TorchRL env with the native env's keys (see
+:mod:`agents.learned.marl.loop_env`), in sync mode with one step per control loop:
+
+- ``backend="native"``: ``swarm_ta_env.torchrl.make_env`` (issue 10) with one decision per
+  control loop, for a fixed scenario;
+- ``backend="loop"``: :class:`~agents.learned.marl.loop_env.SwarmLoopEnv` over the SB3
+  adapter's kernels; the only one that draws random landscapes (regime (b));
+- ``backend="auto"`` (default): native for a fixed scenario when it is installed, else loop.
+
+With ``code_dim > 0`` a :class:`RobotCode` transform adds ``("robots", "code")``: every robot
+draws a code uniform in [-1, 1]^code_dim at each reset and keeps it for the episode (an
+agent-conditioned policy: identical observations may still get different actions, so one
+shared policy can split the swarm).
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import torch
+from tensordict import TensorDictBase
+from torchrl.data import Bounded, Composite
+from torchrl.envs import EnvBase, Transform, TransformedEnv
+
+from agents.learned.landscapes import LandscapeFamily
+from swarm_ta_env.config import WorldConfig, check_choice, check_range
+
+BACKENDS = ("auto", "native", "loop")
+CODE_STREAM = 0xC0DE  # second seed word of the code streams (evaluation) / torch seed offset
+
+
+class RobotCode(Transform):
+    """Add ``("robots", "code")`` float32[B, N, code_dim], uniform in [-1, 1], redrawn at every
+    reset from a torch generator seeded with ``seed`` and kept during the episode."""
+
+    def __init__(self, code_dim: int, n_robots: int, seed: int = 0) -> None:
+        check_range("code_dim", code_dim, 1, 8, integer=True)
+        super().__init__(in_keys=[], out_keys=[("robots", "code")])
+        self.code_dim, self.n_robots = int(code_dim), int(n_robots)
+        self.generator = torch.Generator().manual_seed(int(seed) * 2 + CODE_STREAM)
+        self.codes: torch.Tensor | None = None
+
+    def _draw(self, batch: int) -> torch.Tensor:
+        return torch.rand((batch, self.n_robots, self.code_dim), generator=self.generator) * 2.0 - 1.0
+
+    def _reset(self, tensordict: TensorDictBase, tensordict_reset: TensorDictBase) -> TensorDictBase:
+        batch = tensordict_reset.batch_size[0]
+        fresh = self._draw(batch)
+        mask = None if tensordict is None else tensordict.get("_reset", None)
+        if self.codes is None or mask is None:
+            self.codes = fresh
+        else:
+            self.codes = torch.where(mask.reshape(batch, 1, 1), fresh, self.codes)
+        tensordict_reset.set(("robots", "code"), self.codes.clone())
+        return tensordict_reset
+
+    def _step(self, tensordict: TensorDictBase, next_tensordict: TensorDictBase) -> TensorDictBase:
+        next_tensordict.set(("robots", "code"), self.codes.clone())
+        return next_tensordict
+
+    def transform_observation_spec(self, observation_spec: Composite) -> Composite:
+        robots = observation_spec["robots"]
+        shape = (*robots.shape, self.code_dim)
+        robots["code"] = Bounded(-1.0, 1.0, shape, dtype=torch.float32, device=robots.device)
+        return observation_spec
+
+
+def native_available() -> bool:
+    """True when ``swarm_ta_env.torchrl.make_env`` (issue 10) is importable."""
+    try:
+        from swarm_ta_env.torchrl import make_env  # noqa: F401
+    except ImportError:
+        return False
+    return True
+
+
+def make_train_env(num_envs: int, scenario: Any = "scenario1", w: float = 0.5, *,
+                   world: WorldConfig | None = None, landscapes: LandscapeFamily | None = None,
+                   seed: int = 0, code_dim: int = 0, backend: str = "auto") -> EnvBase:
+    """A sync-mode, one-step-per-control-loop batched env with the native keys (see module)."""
+    check_choice("backend", backend, BACKENDS)
+    check_range("num_envs", num_envs, 1, integer=True)
+    if backend == "auto":
+        backend = "native" if landscapes is None and native_available() else "loop"
+    if backend == "native":
+        if landscapes is not None:
+            raise ValueError("backend 'native' trains on one scenario; random landscapes need "
+                             "backend 'loop'")
+        env = _native_env(num_envs, scenario, w, world, seed)
+    else:
+        from agents.learned.marl.loop_env import SwarmLoopEnv
+
+        env = SwarmLoopEnv(num_envs, scenario, w, world, landscapes=landscapes, seed=seed)
+    n_robots = env.observation_spec["robots", "observation"].shape[-2]
+    if code_dim:
+        env = TransformedEnv(env, RobotCode(code_dim, n_robots, seed))
+    env.set_seed(seed)
+    return env
+
+
+def _native_env(num_envs: int, scenario: Any, w: float, world: WorldConfig | None, seed: int) -> EnvBase:
+    from agents.learned.vec_env import TRAIN_WORLD
+    from swarm_ta_env.torchrl import make_env
+
+    world = world or TRAIN_WORLD
+    fields = world.to_dict()
+    return make_env(num_envs, scenario=scenario, w=w, seed=seed, **fields)
