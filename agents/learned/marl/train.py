@@ -1,6 +1,7 @@
 """MAPPO and IPPO on the swarm env with TorchRL's own components.
 
-The loop is TorchRL's multi-agent PPO tutorial: ``SyncDataCollector`` -> GAE -> epochs of
+The loop is TorchRL's multi-agent PPO tutorial: a ``Collector`` (the tutorial's
+``SyncDataCollector``, renamed in TorchRL 0.11) -> GAE -> epochs of
 minibatches of ``ClipPPOLoss``, with the actor and critics of :mod:`.networks`. Training runs
 in sync mode, one step per control loop of every robot (:func:`.envs.make_train_env`); the
 saved model is evaluated in the paper's async mode through the common loop
@@ -30,7 +31,7 @@ from typing import Any
 import numpy as np
 import torch
 from tensordict.nn import TensorDictSequential
-from torchrl.collectors import SyncDataCollector
+from torchrl.collectors import Collector
 from torchrl.objectives import ClipPPOLoss, ValueEstimators
 
 from agents.learned.landscapes import LANDSCAPE_FAMILIES, LandscapeFamily
@@ -143,10 +144,10 @@ def train_marl(algo: str = "mappo", scenario: Any = "scenario1", w: float = 0.5,
     actor = make_actor(features, net)
     critic = make_critic(algo, features, net)
     policy = TensorDictSequential(actor, make_action_writer())
-    collector = SyncDataCollector(env, policy, frames_per_batch=ppo.frames_per_batch,
+    collector = Collector(env, policy, frames_per_batch=ppo.frames_per_batch,
                                   total_frames=ppo.frames_per_batch * ppo.iterations, device="cpu")
     loss = ClipPPOLoss(actor, critic, clip_epsilon=ppo.clip_epsilon, entropy_bonus=False,
-                       critic_coeff=ppo.critic_coeff, loss_critic_type="l2", normalize_advantage=True)
+                       critic_coeff=ppo.critic_coeff, loss_critic_type="l2", normalize_advantage=False)
     loss.set_keys(reward=("robots", "reward"), action=POLICY_ACTION_KEY, sample_log_prob=LOG_PROB_KEY,
                   value=VALUE_KEY, done=("robots", "done"), terminated=("robots", "terminated"))
     loss.make_value_estimator(ValueEstimators.GAE, gamma=ppo.gamma, lmbda=ppo.lmbda)
@@ -166,6 +167,8 @@ def train_marl(algo: str = "mappo", scenario: Any = "scenario1", w: float = 0.5,
         with torch.no_grad():
             loss.value_estimator(data, params=loss.critic_network_params,
                                  target_params=loss.target_critic_network_params)
+            adv = data.get("advantage")  # normalised once per batch, over robots and time
+            data.set("advantage", (adv - adv.mean()) / adv.std().clamp(min=1e-8))
         flat = data.reshape(-1)
         n = flat.batch_size[0]
         for _ in range(ppo.epochs):
