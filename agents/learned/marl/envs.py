@@ -12,7 +12,9 @@
 With ``code_dim > 0`` a :class:`RobotCode` transform adds ``("robots", "code")``: every robot
 draws a code uniform in [-1, 1]^code_dim at each reset and keeps it for the episode (an
 agent-conditioned policy: identical observations may still get different actions, so one
-shared policy can split the swarm).
+shared policy can split the swarm). With ``features`` given, a :class:`FeatureTransform`
+then adds ``("robots", "features")`` (the actor's and critics' input, computed once per step
+instead of once per network call).
 """
 
 from __future__ import annotations
@@ -21,10 +23,11 @@ from typing import Any
 
 import torch
 from tensordict import TensorDictBase
-from torchrl.data import Bounded, Composite
-from torchrl.envs import EnvBase, Transform, TransformedEnv
+from torchrl.data import Bounded, Composite, Unbounded
+from torchrl.envs import Compose, EnvBase, Transform, TransformedEnv
 
 from agents.learned.landscapes import LandscapeFamily
+from agents.learned.marl.features import FeatureSettings, LocalFeatures
 from swarm_ta_env.config import WorldConfig, check_choice, check_range
 
 BACKENDS = ("auto", "native", "loop")
@@ -67,6 +70,30 @@ class RobotCode(Transform):
         return observation_spec
 
 
+class FeatureTransform(Transform):
+    """Add ``("robots", "features")`` = :class:`LocalFeatures` of the observation (and code)."""
+
+    def __init__(self, settings: FeatureSettings) -> None:
+        super().__init__(in_keys=[], out_keys=[("robots", "features")])
+        self.features = LocalFeatures(settings)
+        self.settings = settings
+
+    def _call(self, next_tensordict: TensorDictBase) -> TensorDictBase:
+        code = next_tensordict.get(("robots", "code")) if self.settings.code_dim else None
+        next_tensordict.set(("robots", "features"),
+                            self.features(next_tensordict.get(("robots", "observation")), code))
+        return next_tensordict
+
+    def _reset(self, tensordict: TensorDictBase, tensordict_reset: TensorDictBase) -> TensorDictBase:
+        return self._call(tensordict_reset)
+
+    def transform_observation_spec(self, observation_spec: Composite) -> Composite:
+        robots = observation_spec["robots"]
+        robots["features"] = Unbounded((*robots.shape, self.settings.size), dtype=torch.float32,
+                                       device=robots.device)
+        return observation_spec
+
+
 def native_available() -> bool:
     """True when ``swarm_ta_env.torchrl.make_env`` (issue 10) is importable."""
     try:
@@ -78,8 +105,10 @@ def native_available() -> bool:
 
 def make_train_env(num_envs: int, scenario: Any = "scenario1", w: float = 0.5, *,
                    world: WorldConfig | None = None, landscapes: LandscapeFamily | None = None,
-                   seed: int = 0, code_dim: int = 0, backend: str = "auto") -> EnvBase:
-    """A sync-mode, one-step-per-control-loop batched env with the native keys (see module)."""
+                   seed: int = 0, code_dim: int = 0, features: FeatureSettings | None = None,
+                   backend: str = "auto") -> EnvBase:
+    """A sync-mode, one-step-per-control-loop batched env with the native keys (see module);
+    ``features`` (its code_dim wins over ``code_dim``) adds the code and the features."""
     check_choice("backend", backend, BACKENDS)
     check_range("num_envs", num_envs, 1, integer=True)
     if backend == "auto":
@@ -94,8 +123,12 @@ def make_train_env(num_envs: int, scenario: Any = "scenario1", w: float = 0.5, *
 
         env = SwarmLoopEnv(num_envs, scenario, w, world, landscapes=landscapes, seed=seed)
     n_robots = env.observation_spec["robots", "observation"].shape[-2]
-    if code_dim:
-        env = TransformedEnv(env, RobotCode(code_dim, n_robots, seed))
+    code_dim = features.code_dim if features is not None else code_dim
+    transforms: list[Transform] = [RobotCode(code_dim, n_robots, seed)] if code_dim else []
+    if features is not None:
+        transforms.append(FeatureTransform(features))
+    if transforms:
+        env = TransformedEnv(env, Compose(*transforms))
     env.set_seed(seed)
     return env
 

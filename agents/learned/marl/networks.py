@@ -1,7 +1,9 @@
 """Actor and critics of MAPPO / IPPO on the swarm env, as TorchRL modules.
 
 Parameter sharing: one actor network for every robot, applied to each robot's local features
-(:class:`~agents.learned.marl.features.LocalFeatures`). It is TorchRL's
+``("robots", "features")`` (:class:`~agents.learned.marl.features.LocalFeatures`, computed once
+per env step by the :class:`~agents.learned.marl.envs.FeatureTransform` of the training env and
+by :class:`~agents.learned.marl.policy.TorchRLPolicy` in the common loop). It is TorchRL's
 ``MultiAgentMLP(share_params=True, centralized=False)`` written as a plain ``MLP`` over the last
 dimension, which is the same function but does not fix the number of robots, so a model also
 runs on the firing robots of a tick (a flat [k, D] batch) in the common loop.
@@ -28,12 +30,13 @@ from tensordict.nn import TensorDictModule
 from torch import nn
 from torchrl.modules import MLP, ProbabilisticActor, TanhNormal
 
-from agents.learned.marl.features import FeatureSettings, LocalFeatures
+from agents.learned.marl.features import BASE_FEATURES, FeatureSettings
 from swarm_ta_env.config import check_choice, check_range
 
 GROUP = "robots"
 OBS_KEY = (GROUP, "observation")
 CODE_KEY = (GROUP, "code")
+FEATURES_KEY = (GROUP, "features")
 POLICY_ACTION_KEY = (GROUP, "policy_action")
 LOG_PROB_KEY = (GROUP, "policy_action_log_prob")
 ACTION_KEY = (GROUP, "action")
@@ -76,11 +79,12 @@ class NetSettings:
 
 
 class ActorNet(nn.Module):
-    """obs [..., D] (+ code [..., c]) -> (loc, scale) [..., A] of the pre-tanh Gaussian."""
+    """features [..., F] -> (loc, scale) [..., A] of the pre-tanh Gaussian."""
 
     def __init__(self, features: FeatureSettings, net: NetSettings) -> None:
         super().__init__()
-        self.features = LocalFeatures(features)
+        self.settings = features
+        self.y_index = len(BASE_FEATURES)  # own y, first of the message features
         self.n_actions = 3 if features.messages else 1
         self.mlp = MLP(in_features=features.size, out_features=self.n_actions,
                        num_cells=list(net.hidden), activation_class=nn.Tanh)
@@ -91,13 +95,11 @@ class ActorNet(nn.Module):
         std = torch.tensor([net.init_std_x, net.init_std_y, net.init_std_rho][: self.n_actions])
         self.log_std = nn.Parameter(std.log())
 
-    def forward(self, obs: torch.Tensor,
-                code: torch.Tensor | None = None) -> tuple[torch.Tensor, torch.Tensor]:
-        out = self.mlp(self.features(obs, code))
-        x2 = (2.0 * obs[..., 0:1] - 1.0).clamp(-ATANH_CLIP, ATANH_CLIP)
-        base = [torch.atanh(x2)]
+    def forward(self, feats: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
+        out = self.mlp(feats)
+        base = [torch.atanh(feats[..., 0:1].clamp(-ATANH_CLIP, ATANH_CLIP))]  # x2 = 2 x - 1
         if self.n_actions == 3:
-            y = torch.where(obs[..., 2:3] >= 0, 1.0, -1.0).to(obs.dtype)
+            y = feats[..., self.y_index:self.y_index + 1]
             base += [Y_KEEP * y, torch.zeros_like(y)]
         loc = out + torch.cat(base, dim=-1)
         scale = self.log_std.exp().expand_as(loc)
@@ -115,33 +117,31 @@ class ActionToEnv(nn.Module):
 
 
 class CriticNet(nn.Module):
-    """Local features (+ broadcast global state for MAPPO) -> value [..., N, 1]."""
+    """Local features (+ global state for MAPPO) -> value [..., N, 1].
+
+    The first layer acts on the concatenation [features, state]; it is computed as
+    W_f features + W_s state (the same function) so that the state's product is taken once
+    per environment instead of once per robot."""
 
     def __init__(self, features: FeatureSettings, net: NetSettings) -> None:
         super().__init__()
-        self.features = LocalFeatures(features)
         self.state_dim = net.state_dim
-        self.mlp = MLP(in_features=features.size + net.state_dim, out_features=1,
-                       num_cells=list(net.hidden), activation_class=nn.Tanh)
+        width = net.hidden[0]
+        self.local_in = nn.Linear(features.size, width)
+        self.state_in = nn.Linear(net.state_dim, width, bias=False) if net.state_dim else None
+        self.mlp = MLP(in_features=width, out_features=1, num_cells=list(net.hidden[1:]),
+                       activation_class=nn.Tanh)
 
-    def forward(self, obs: torch.Tensor, *rest: torch.Tensor) -> torch.Tensor:
-        rest = list(rest)
-        state = rest.pop() if self.state_dim else None
-        code = rest.pop() if rest else None
-        h = self.features(obs, code)
-        if state is not None:
-            h = torch.cat([h, state.unsqueeze(-2).expand(*h.shape[:-1], state.shape[-1])], dim=-1)
-        return self.mlp(h)
-
-
-def actor_in_keys(features: FeatureSettings) -> list[Any]:
-    """Keys the actor reads: the local observation (and the robot's code)."""
-    return [OBS_KEY, CODE_KEY] if features.code_dim else [OBS_KEY]
+    def forward(self, h: torch.Tensor, state: torch.Tensor | None = None) -> torch.Tensor:
+        z = self.local_in(h)
+        if self.state_in is not None:
+            z = z + self.state_in(state).unsqueeze(-2)
+        return self.mlp(torch.tanh(z))
 
 
 def make_actor(features: FeatureSettings, net: NetSettings) -> ProbabilisticActor:
     """The stochastic actor (writes ``policy_action`` and its log-prob)."""
-    module = TensorDictModule(ActorNet(features, net), in_keys=actor_in_keys(features),
+    module = TensorDictModule(ActorNet(features, net), in_keys=[FEATURES_KEY],
                               out_keys=[(GROUP, "loc"), (GROUP, "scale")])
     return ProbabilisticActor(module, in_keys=[(GROUP, "loc"), (GROUP, "scale")],
                               out_keys=[POLICY_ACTION_KEY], distribution_class=TanhNormal,
@@ -160,5 +160,5 @@ def make_critic(algo: str, features: FeatureSettings, net: NetSettings) -> Tenso
     if (algo == "mappo") != (net.state_dim > 0):
         raise ValueError(f"algo {algo!r} needs state_dim {'> 0' if algo == 'mappo' else '= 0'}, "
                          f"got {net.state_dim}")
-    keys = actor_in_keys(features) + ([STATE_KEY] if algo == "mappo" else [])
+    keys = [FEATURES_KEY] + ([STATE_KEY] if algo == "mappo" else [])
     return TensorDictModule(CriticNet(features, net), in_keys=keys, out_keys=[VALUE_KEY])

@@ -27,7 +27,7 @@ import numpy as np
 import torch
 
 from agents.base import LoopView, Policy
-from agents.learned.marl.features import FeatureSettings
+from agents.learned.marl.features import FeatureSettings, LocalFeatures
 from agents.learned.marl.loop_env import raw_observation, to_raw_actions
 from agents.learned.marl.networks import ActionToEnv, ActorNet, NetSettings
 
@@ -53,7 +53,8 @@ class TorchRLPolicy(Policy):
         self.name = name
         self.deterministic = bool(deterministic)
         self.describe_extra = dict(describe_extra or {})
-        self.code_dim = actor.features.settings.code_dim
+        self.features = LocalFeatures(actor.settings)
+        self.code_dim = actor.settings.code_dim
         self._noise: list[np.random.Generator] = []
         self.codes = np.zeros((0, 0, self.code_dim), dtype=np.float32)
         self._shape: tuple[int, int] = (0, 0)
@@ -72,8 +73,8 @@ class TorchRLPolicy(Policy):
         """Env actions float32[k, 3] in [-1, 1] of observations float32[k, D] (mean action,
         or tanh(loc + std * noise) with ``noise`` float[k, A])."""
         with torch.no_grad():
-            loc, scale = self.actor(torch.from_numpy(obs),
-                                    None if code is None else torch.from_numpy(code))
+            feats = self.features(torch.from_numpy(obs), None if code is None else torch.from_numpy(code))
+            loc, scale = self.actor(feats)
             pre = loc if noise is None else loc + scale * torch.from_numpy(noise.astype(np.float32))
             return ActionToEnv()(torch.tanh(pre)).numpy()
 

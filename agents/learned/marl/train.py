@@ -131,12 +131,13 @@ def train_marl(algo: str = "mappo", scenario: Any = "scenario1", w: float = 0.5,
         check_choice("landscapes", landscapes, tuple(LANDSCAPE_FAMILIES))
         landscapes = LANDSCAPE_FAMILIES[landscapes]
     torch.manual_seed(seed)
-    env = make_train_env(ppo.n_envs, scenario, w, world=world, landscapes=landscapes, seed=seed,
-                         code_dim=(features or FeatureSettings()).code_dim, backend=backend)
-    base = getattr(env, "base_env", env)
-    rho_scale = float(getattr(base, "rho_scale", 1.0))
     features = features or FeatureSettings()
+    probe = make_train_env(1, scenario, w, world=world, landscapes=landscapes, seed=seed, backend=backend)
+    rho_scale = float(getattr(probe, "rho_scale", 1.0))
     features = FeatureSettings(**{**features.to_dict(), "rho_scale": rho_scale})
+    env = make_train_env(ppo.n_envs, scenario, w, world=world, landscapes=landscapes, seed=seed,
+                         features=features, backend=backend)
+    base = getattr(env, "base_env", env)
     obs_shape = env.observation_spec["robots", "observation"].shape
     n_robots, obs_dim = obs_shape[-2], obs_shape[-1]
     state_dim = env.observation_spec[STATE_KEY].shape[-1] if algo == "mappo" else 0

@@ -12,9 +12,17 @@ import torch
 pytest.importorskip("torchrl")
 
 from agents.base import LoopView
+from agents.learned.marl.envs import FeatureTransform, make_train_env
 from agents.learned.marl.features import FeatureSettings, LocalFeatures
 from agents.learned.marl.loop_env import SwarmLoopEnv, raw_observation, to_raw_actions
-from agents.learned.marl.networks import OBS_KEY, STATE_KEY, NetSettings, make_actor, make_critic
+from agents.learned.marl.networks import (
+    FEATURES_KEY,
+    OBS_KEY,
+    STATE_KEY,
+    NetSettings,
+    make_actor,
+    make_critic,
+)
 from agents.learned.marl.policy import TorchRLPolicy, actor_from_checkpoint, load_torchrl_policy
 from agents.learned.marl.train import PPOSettings, train_marl
 from agents.loop import run_episodes
@@ -83,7 +91,6 @@ def test_common_loop_and_env_give_the_same_actions(tiny_model: Path) -> None:
     from tensordict.nn import TensorDictSequential
     from torchrl.envs.utils import ExplorationType, set_exploration_type
 
-    from agents.learned.marl.envs import make_train_env
     from agents.learned.marl.networks import make_action_writer
     from agents.learned.marl.policy import read_checkpoint
 
@@ -93,7 +100,7 @@ def test_common_loop_and_env_give_the_same_actions(tiny_model: Path) -> None:
     actor = make_actor(feats, net)
     actor.module[0].module.load_state_dict(ckpt["actor_net"])
     module = TensorDictSequential(actor, make_action_writer())
-    env = make_train_env(3, "scenario2", 0.5, world=SYNC10, seed=11, code_dim=2, backend="loop")
+    env = make_train_env(3, "scenario2", 0.5, world=SYNC10, seed=11, features=feats, backend="loop")
     policy = load_torchrl_policy(tiny_model)
     policy.reset(3, 20, [0, 1, 2])
     td = env.reset()
@@ -121,7 +128,14 @@ def test_actor_input_is_local_only() -> None:
     feats = FeatureSettings(messages=True, code_dim=1)
     net = NetSettings(state_dim=180)
     actor = make_actor(feats, net)
-    assert set(actor.in_keys) == {OBS_KEY, ("robots", "code")}
+    assert set(actor.in_keys) == {FEATURES_KEY}
+    # ... and the features are made from the observation and the code alone
+    env = make_train_env(2, "scenario1", 0.5, world=SYNC10, features=feats, backend="loop")
+    feature_t = env.transform[-1]
+    assert isinstance(feature_t, FeatureTransform)
+    td = env.reset()
+    recomputed = LocalFeatures(feats)(td.get(OBS_KEY), td.get(("robots", "code")))
+    torch.testing.assert_close(td.get(FEATURES_KEY), recomputed, rtol=0, atol=0)
     assert STATE_KEY in make_critic("mappo", feats, net).in_keys
     assert STATE_KEY not in make_critic("ippo", feats, NetSettings()).in_keys
     # a robot's features depend on its own fields and its valid inbox slots only, in any order
