@@ -134,9 +134,15 @@ def make_train_env(num_envs: int, scenario: Any = "scenario1", w: float = 0.5, *
 
 
 def _native_env(num_envs: int, scenario: Any, w: float, world: WorldConfig | None, seed: int) -> EnvBase:
+    """``swarm_ta_env.torchrl.make_env`` in sync mode with one decision per control loop
+    (``ticks_per_step`` = the loop period in ticks), normalised float32 actions."""
     from agents.learned.vec_env import TRAIN_WORLD
     from swarm_ta_env.torchrl import make_env
 
     world = world or TRAIN_WORLD
-    fields = world.to_dict()
-    return make_env(num_envs, scenario=scenario, w=w, seed=seed, **fields)
+    if world.control != "sync":
+        raise ValueError(f"MARL training runs in sync mode; got control {world.control!r}")
+    env = make_env(num_envs, n_robots=world.n_robots, scenario=scenario, w=w, seed=seed, world=world,
+                   ticks_per_step=world.control_period_ticks)
+    env.rho_scale = float(env.contract.rho_scale)
+    return env

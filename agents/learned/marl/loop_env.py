@@ -32,7 +32,7 @@ from swarm_ta_env.config import WorldConfig, check_range
 from swarm_ta_env.scenarios import Scenario
 
 STATE_FIELDS = ("x", "pi", "y", "rho", "acting", "pos_x", "pos_y", "cos", "sin")
-DEFAULT_RHO_SCALE = 1.0
+DEFAULT_RHO_SCALE = 5.0  # the native env's default (swarm_ta_env.envs.contract.DEFAULT_RHO_SCALE)
 
 
 def raw_observation(fires: np.ndarray, genomes: np.ndarray, pi: np.ndarray, msg_y: np.ndarray,

@@ -85,7 +85,8 @@ def test_same_seed_same_weights() -> None:
     assert a["curve"]["reward"] == b["curve"]["reward"]
 
 
-def test_common_loop_and_env_give_the_same_actions(tiny_model: Path) -> None:
+@pytest.mark.parametrize("backend", ["native", "loop"])
+def test_common_loop_and_env_give_the_same_actions(tiny_model: Path, backend: str) -> None:
     """Step the training env with the TorchRL actor (mean action); at every loop rebuild the
     observation from the engine's LoopView (what the common loop sees) and compare."""
     from tensordict.nn import TensorDictSequential
@@ -100,12 +101,13 @@ def test_common_loop_and_env_give_the_same_actions(tiny_model: Path) -> None:
     actor = make_actor(feats, net)
     actor.module[0].module.load_state_dict(ckpt["actor_net"])
     module = TensorDictSequential(actor, make_action_writer())
-    env = make_train_env(3, "scenario2", 0.5, world=SYNC10, seed=11, features=feats, backend="loop")
+    env = make_train_env(3, "scenario2", 0.5, world=SYNC10, seed=11, features=feats, backend=backend)
     policy = load_torchrl_policy(tiny_model)
     policy.reset(3, 20, [0, 1, 2])
     td = env.reset()
     policy.codes = td.get(("robots", "code")).numpy().copy()  # the env drew the codes
-    engine = env.base_env.inner.engine
+    base = env.base_env
+    engine = base.inner.engine if backend == "loop" else base.engine
     compared = 0
     for _ in range(6):
         with set_exploration_type(ExplorationType.DETERMINISTIC), torch.no_grad():
