@@ -23,9 +23,25 @@ from swarm_ta_env.config import WorldConfig, check_range
 
 def measure_mappo_throughput(n_envs: int = 64, rollout_steps: int = 50, iterations: int = 3,
                              epochs: int = 4, minibatch_frames: int = 400, algo: str = "mappo",
-                             messages: bool = True, backend: str = "auto",
-                             seed: int = 0) -> dict[str, Any]:
-    """Robot transitions per second of MAPPO training, rollout and env (see module docstring)."""
+                             messages: bool = True, backend: str = "auto", seed: int = 0,
+                             threads: int = 1) -> dict[str, Any]:
+    """Robot transitions per second of MAPPO training, rollout and env (see module docstring);
+    ``threads`` torch and numba threads (1 by default: their OpenMP pools contend otherwise)."""
+    check_range("iterations", iterations, 2, integer=True)
+    check_range("threads", threads, 1, integer=True)
+    old = torch.get_num_threads(), numba.get_num_threads()
+    torch.set_num_threads(threads)
+    numba.set_num_threads(min(threads, numba.config.NUMBA_NUM_THREADS))
+    try:
+        return _measure(n_envs, rollout_steps, iterations, epochs, minibatch_frames, algo, messages,
+                        backend, seed, threads)
+    finally:
+        torch.set_num_threads(old[0])
+        numba.set_num_threads(old[1])
+
+
+def _measure(n_envs: int, rollout_steps: int, iterations: int, epochs: int, minibatch_frames: int,
+             algo: str, messages: bool, backend: str, seed: int, threads: int) -> dict[str, Any]:
     from tensordict.nn import TensorDictSequential
 
     from agents.learned.marl.envs import make_train_env
@@ -33,12 +49,11 @@ def measure_mappo_throughput(n_envs: int = 64, rollout_steps: int = 50, iteratio
     from agents.learned.marl.networks import NetSettings, make_action_writer, make_actor
     from agents.learned.marl.train import PPOSettings, train_marl
 
-    check_range("iterations", iterations, 2, integer=True)
     world = WorldConfig(control="sync", control_period_s=0.1, duration_s=60.0)
     ppo = PPOSettings(n_envs=n_envs, rollout_steps=rollout_steps, iterations=iterations, epochs=epochs,
                       minibatch_frames=minibatch_frames)
     res = train_marl(algo, "scenario1", 0.5, ppo=ppo, seed=seed, world=world, backend=backend,
-                     features=FeatureSettings(messages=messages))
+                     features=FeatureSettings(messages=messages), threads=threads)
     wall = res.curve["wall_s"]
     per_iter = ppo.frames_per_batch * res.checkpoint["n_robots"]
     train_rate = per_iter * (iterations - 1) / (wall[-1] - wall[0])
@@ -57,7 +72,8 @@ def measure_mappo_throughput(n_envs: int = 64, rollout_steps: int = 50, iteratio
     steps = n_envs * rollout_steps * n
     return {"algo": algo, "backend": res.checkpoint["backend"], "n_envs": n_envs, "n_robots": int(n),
             "rollout_steps": rollout_steps, "epochs": epochs, "minibatch_frames": minibatch_frames,
-            "train_transitions_per_s": train_rate, "rollout_transitions_per_s": steps / rollout,
+            "train_transitions_per_s": train_rate, "target_train_transitions_per_s": 5e4,
+            "rollout_transitions_per_s": steps / rollout,
             "env_transitions_per_s": steps / bare, "torch_threads": torch.get_num_threads(),
             "numba_threads": numba.get_num_threads(), "cpus_visible": os.cpu_count(),
             "contended_note": "measured on a shared machine; compare back to back only"}

@@ -28,6 +28,7 @@ from dataclasses import asdict, dataclass, field
 from pathlib import Path
 from typing import Any
 
+import numba
 import numpy as np
 import torch
 from tensordict.nn import TensorDictSequential
@@ -113,7 +114,8 @@ def train_marl(algo: str = "mappo", scenario: Any = "scenario1", w: float = 0.5,
                out: str | Path | None = None, ppo: PPOSettings | None = None, seed: int = 0,
                features: FeatureSettings | None = None, hidden: tuple[int, ...] = (64, 64),
                landscapes: str | LandscapeFamily | None = None, world: WorldConfig | None = None,
-               backend: str = "auto", progress: bool = False) -> MarlTrainResult:
+               backend: str = "auto", threads: int | None = 1,
+               progress: bool = False) -> MarlTrainResult:
     """Train MAPPO (critic on local features + global state) or IPPO (local critic).
 
     Args:
@@ -123,7 +125,29 @@ def train_marl(algo: str = "mappo", scenario: Any = "scenario1", w: float = 0.5,
         features: what the actor sees (messages, code); hidden: network widths.
         landscapes: "random" or a family: regime (b), a fresh (f, g, w) per env and episode.
         world: sync world (default 60 s, loops every 0.1 s). backend: see make_train_env.
+        threads: torch AND numba threads while training (restored after); None leaves them.
+            Default 1: their two OpenMP pools contend for the cores otherwise (measured 10x
+            slower on a loaded 2-core machine with 2 + 2 threads).
     """
+    if threads is None:
+        return _train(algo, scenario, w, out, ppo, seed, features, hidden, landscapes, world, backend,
+                      progress)
+    check_range("threads", threads, 1, integer=True)
+    old = torch.get_num_threads(), numba.get_num_threads()
+    torch.set_num_threads(threads)
+    numba.set_num_threads(min(threads, numba.config.NUMBA_NUM_THREADS))
+    try:
+        return _train(algo, scenario, w, out, ppo, seed, features, hidden, landscapes, world, backend,
+                      progress)
+    finally:
+        torch.set_num_threads(old[0])
+        numba.set_num_threads(old[1])
+
+
+def _train(algo: str, scenario: Any, w: float, out: str | Path | None, ppo: PPOSettings | None,
+           seed: int, features: FeatureSettings | None, hidden: tuple[int, ...],
+           landscapes: str | LandscapeFamily | None, world: WorldConfig | None, backend: str,
+           progress: bool) -> MarlTrainResult:
     check_choice("algo", algo, ALGOS)
     check_range("seed", seed, 0, integer=True)
     ppo = ppo or PPOSettings()
