@@ -28,16 +28,11 @@ def measure_mappo_throughput(n_envs: int = 64, rollout_steps: int = 50, iteratio
     """Robot transitions per second of MAPPO training, rollout and env (see module docstring);
     ``threads`` torch and numba threads (1 by default: their OpenMP pools contend otherwise)."""
     check_range("iterations", iterations, 2, integer=True)
-    check_range("threads", threads, 1, integer=True)
-    old = torch.get_num_threads(), numba.get_num_threads()
-    torch.set_num_threads(threads)
-    numba.set_num_threads(min(threads, numba.config.NUMBA_NUM_THREADS))
-    try:
+    from agents.learned.marl.train import thread_limit
+
+    with thread_limit(threads):
         return _measure(n_envs, rollout_steps, iterations, epochs, minibatch_frames, algo, messages,
                         backend, seed, threads)
-    finally:
-        torch.set_num_threads(old[0])
-        numba.set_num_threads(old[1])
 
 
 def _measure(n_envs: int, rollout_steps: int, iterations: int, epochs: int, minibatch_frames: int,

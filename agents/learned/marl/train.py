@@ -24,6 +24,8 @@ iteration) and timings.
 from __future__ import annotations
 
 import time
+from collections.abc import Iterator
+from contextlib import contextmanager
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
 from typing import Any
@@ -129,16 +131,25 @@ def train_marl(algo: str = "mappo", scenario: Any = "scenario1", w: float = 0.5,
             Default 1: their two OpenMP pools contend for the cores otherwise (measured 10x
             slower on a loaded 2-core machine with 2 + 2 threads).
     """
-    if threads is None:
+    with thread_limit(threads):
         return _train(algo, scenario, w, out, ppo, seed, features, hidden, landscapes, world, backend,
                       progress)
+
+
+@contextmanager
+def thread_limit(threads: int | None = 1) -> Iterator[None]:
+    """Run the block on ``threads`` torch and numba threads (None: leave them), then restore.
+    torch's and numba's OpenMP pools spin-wait for work; on 2 cores a tick loop that calls both
+    (a network per tick, a parallel kernel per tick) runs up to 10x slower with 2 + 2 threads."""
+    if threads is None:
+        yield
+        return
     check_range("threads", threads, 1, integer=True)
     old = torch.get_num_threads(), numba.get_num_threads()
     torch.set_num_threads(threads)
     numba.set_num_threads(min(threads, numba.config.NUMBA_NUM_THREADS))
     try:
-        return _train(algo, scenario, w, out, ppo, seed, features, hidden, landscapes, world, backend,
-                      progress)
+        yield
     finally:
         torch.set_num_threads(old[0])
         numba.set_num_threads(old[1])

@@ -1,0 +1,83 @@
+"""rl_vs_ee v2 (benchmarks/experiments/rl_vs_ee_marl*.py): the split detector, the consensus
+bound, the conclusion's logic, and an end-to-end run at tiny sizes."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+pytest.importorskip("torchrl")
+pytest.importorskip("stable_baselines3")
+
+from benchmarks.experiments import rl_vs_ee_marl as B
+from benchmarks.experiments import rl_vs_ee_marl_report as R
+
+pytestmark = pytest.mark.usefixtures("one_numba_thread")
+
+
+def test_two_groups() -> None:
+    assert R.two_groups(np.r_[np.full(10, 0.3), np.full(10, 1.0)])
+    assert R.two_groups(np.r_[np.full(2, 0.3), np.full(18, 0.9)])  # the smallest group allowed
+    assert not R.two_groups(np.r_[0.1, np.full(19, 0.9)])  # one outlier is not a group
+    assert not R.two_groups(np.linspace(0.3, 0.9, 20))  # spread but no gap (steps of 0.03)
+    assert not R.two_groups(np.r_[0.0, 0.2, 0.25, 0.6, np.full(16, 0.9)])  # a gap, a loose side
+    # 20 uniform genomes (individual random walk's end state) are spread, not two groups:
+    # over 200 draws at most a few percent pass (the clusters must have std <= 0.1)
+    rng = np.random.default_rng(0)
+    assert np.mean([R.two_groups(rng.uniform(0, 1, 20)) for _ in range(200)]) < 0.05
+    assert not R.two_groups(np.full(20, 0.5))
+
+
+def test_consensus_bound() -> None:
+    # scenario 1 at w = 0: N max f = 20 (f = G(x; 0.6, 0.2) peaks at 1); w = 1: N max g = 20
+    assert R.consensus_bound("scenario1", 0.0) == pytest.approx(20.0)
+    assert R.consensus_bound("scenario1", 1.0) == pytest.approx(20.0)
+    # scenario 2 at w = 0.5 needs a split: the one-genome bound lies well below F*(0.5) = 19.28
+    assert R.consensus_bound("scenario2", 0.5) < R.best_total("scenario2", 0.5) - 3.0
+
+
+def _entry(algo: str, regime: str, mean: float, groups: float, mode: str = "mean") -> dict:
+    e = {"scenario": "scenario2", "w": 0.5, "algorithm": algo, "regime": regime, "mode": mode, "runs": 5}
+    for m, v in (("mean_total", mean), ("peak_total", mean + 1), ("two_groups", groups),
+                 ("final_genome_std", groups * 0.3), ("optimality_gap", 19.28 - mean - 1)):
+        e.update({m: v, f"{m}_ci_low": v - 0.2, f"{m}_ci_high": v + 0.2})
+    return e
+
+
+def test_conclusion_says_no_when_learned_is_below_and_does_not_split() -> None:
+    summary = [_entry("biobjective_ee", "EE (no training)", 14.5, 0.8),
+               _entry("mappo_msg", "(a) this cell", 13.0, 0.0),
+               _entry("ippo_msg", "(b) random landscapes", 12.0, 0.2)]
+    text = R.conclusion(summary)
+    assert text.startswith("**scenario2, w = 0.5: no.**")
+    assert "mappo_msg" in text and "No learned policy splits" in text
+    assert "the most: ippo_msg" in text  # the policy closest to splitting is named
+    summary.append(_entry("mappo_code", "(a) this cell", 14.4, 0.6, mode="sampled"))
+    text = R.conclusion(summary)
+    assert text.startswith("**scenario2, w = 0.5: not significantly below")  # 14.4 +- 0.2 vs 14.5 +- 0.2
+    summary.append(_entry("ippo_code", "(a) this cell", 14.6, 0.0))
+    assert R.conclusion(summary).startswith("**scenario2, w = 0.5: yes.**")
+    summary.pop()
+    assert "split in at least half of their runs: mappo_code ((a) this cell, sampled: 60%)" in text
+
+
+@pytest.mark.slow
+def test_end_to_end_tiny(tmp_path: Path) -> None:
+    cfg = B.MarlBenchmarkConfig(seeds=2, duration_s=2.0, train_duration_s=2.0, marl_iterations_fixed=1,
+                                marl_iterations_random=1, sb3_timesteps_fixed=200, sb3_timesteps_random=200,
+                                n_envs=2, rollout_steps=5, cells=(("scenario2", 0.5),),
+                                variants=("sb3_ppo", "mappo_msg"))
+    res = B.run_rl_vs_ee_marl(tmp_path, cfg, progress=False)
+    algos = {(r["algorithm"], r["regime"], r["mode"]) for r in res["rows"]}
+    assert len(algos) == 4 + 2 * 2 * 2  # 4 EE + 2 variants x 2 regimes x 2 action modes
+    assert {r["seed"] for r in res["rows"]} == {0, 1}  # the same seeds for every policy
+    md = Path(res["paths"]["markdown"]).read_text()
+    assert "Does any learned policy reach bi-objective EE in scenario 2 at w = 0.5?" in md
+    for key in ("figure", "curves", "runs", "summary"):
+        assert Path(res["paths"][key]).stat().st_size > 0
+    again = B.run_rl_vs_ee_marl(tmp_path, cfg, progress=False)  # models are reused, same results
+    assert [r["mean_total"] for r in again["rows"]] == [r["mean_total"] for r in res["rows"]]
+    with pytest.raises(ValueError, match="unknown variant"):
+        B.MarlBenchmarkConfig(variants=("qmix",))
