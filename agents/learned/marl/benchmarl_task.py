@@ -74,7 +74,7 @@ class SwarmTaskClass(TaskClass):
         return env.group_map
 
     def state_spec(self, env: EnvBase) -> Composite | None:
-        return Composite({"state": env.observation_spec["state"].clone()})
+        return Composite({"state": env.full_observation_spec_unbatched["state"].clone()})
 
     def action_mask_spec(self, env: EnvBase) -> Composite | None:
         return None
