@@ -212,3 +212,15 @@ def test_bad_model_files(tmp_path: Path) -> None:
         load_torchrl_policy(tmp_path / "other.pt")
     with pytest.raises(ValueError, match="algo"):
         train_marl("qmix", ppo=TINY)
+
+
+def test_train_marl_cli(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    from agents.learned.marl.cli import main
+
+    out = tmp_path / "cli.pt"
+    assert main(["--algo", "ippo", "--iterations", "1", "--n-envs", "2", "--rollout-steps", "5",
+                 "--duration", "1", "--genome-only", "--out", str(out), "--json", "--no-progress"]) == 0
+    assert '"algo": "ippo"' in capsys.readouterr().out
+    assert load_torchrl_policy(out).actor.n_actions == 1  # genome only
+    assert main(["--w", "2", "--out", str(out)]) == 2
+    assert "--w must be a number in [0, 1]" in capsys.readouterr().err
