@@ -188,7 +188,8 @@ def plot_cells(summary: list[dict[str, Any]], path: Path) -> Path:
         colors = ["C0" if e["regime"] == "EE (no training)"
                   else ("C1" if e["regime"].startswith("(a)") else "C2") for e in es]
         ax.barh(y, mean, xerr=err, color=colors, capsize=2)
-        ax.set_yticks(y, [f"{_label(e)} {e['regime'][:3]} {e['mode']}" for e in es], fontsize=7)
+        ax.set_yticks(y, [_label(e) if e["regime"] == "EE (no training)" else
+                          f"{_label(e)} {e['regime'][:3]} {e['mode']}" for e in es], fontsize=7)
         ax.axvline(consensus_bound(scen, w), color="k", ls="--", lw=1, label="consensus bound")
         ax.set_xlabel("mean total fitness / s")
         ax.set_title(f"{scen}, w = {w:g}")
