@@ -9,18 +9,19 @@ TorchRL's ``VmasEnv``::
 Keys (B = num_envs, N = robots, D = 6 + 5 obs_slots, S = 9 N; layouts in
 :mod:`swarm_ta_env.envs.encoding`, actions in :mod:`swarm_ta_env.envs.contract`):
 
-============================  ==========  =================================================
-key                           shape       value
-============================  ==========  =================================================
-``("robots", "observation")``  [B, N, D]  the PettingZoo env's observation, same encoder
-``("robots", "action")``       [B, N, 3]  normalized (default) or raw actions, clipped into
-                                          the space; used by the robots whose loop fires
-``("robots", "reward")``       [B, N, 1]  Pi of each robot whose loop fires, else 0, summed
-                                          over the step's ``ticks_per_step`` ticks
-``"state"``                    [B, S]     the global state (PettingZoo ``state()``)
-``"done"`` / ``"terminated"`` /  [B, 1]   truncation at the episode's end (terminated is
-``"truncated"``                           always False); every env ends at the same step
-============================  ==========  =================================================
+=================================  =========  ============================================
+key                                shape      value
+=================================  =========  ============================================
+``("robots", "observation")``      [B, N, D]  the PettingZoo env's observation, same encoder
+``("robots", "action")``           [B, N, 3]  normalized (default) or raw actions, clipped
+                                              into the space; used by the robots whose
+                                              loop fires
+``("robots", "reward")``           [B, N, 1]  Pi of each robot whose loop fires, else 0,
+                                              summed over the step's ``ticks_per_step``
+``"state"``                        [B, S]     the global state (PettingZoo ``state()``)
+``"done"``, ``"terminated"``,      [B, 1]     truncation at the episode's end (terminated
+``"truncated"``                               is always False); all envs end together
+=================================  =========  ============================================
 
 ``env.group_map`` is ``{"robots": ["robot_0", ...]}`` (BenchMARL reads it), ``env.n_agents`` is N.
 
@@ -28,8 +29,10 @@ A step is ``ticks_per_step`` physics ticks (default 1, like the PettingZoo env):
 held for those ticks (applied by whichever robots fire at any of them), rewards are summed, and
 only the last tick is encoded. In ``control="sync"`` mode ``ticks_per_step =
 world.control_period_ticks`` (10 at the defaults) gives exactly one decision per control loop,
-every robot acting at every step; it is faster than TorchRL's ``FrameSkipTransform`` (which
-encodes every tick; ``benchmarks/bench_marl.py`` measures both).
+every robot acting at every step. It gives the same data as TorchRL's ``FrameSkipTransform(10)``
+(tested) about 2.5x faster, since only the last tick is encoded (4.7e5 vs 1.7-1.9e5
+robot-decisions/s at 256 envs x 20 robots, ``benchmarks/bench_marl.py``); FrameSkip also steps
+past the episode's end when the episode's ticks are not a multiple of its skip.
 
 Seeding (Gymnasium-like): ``set_seed(s)`` makes env b's next episode the PettingZoo env's
 ``reset(seed=s + b)`` episode, and every auto-reset after it continues env b's seed stream
@@ -52,6 +55,8 @@ from swarm_ta_env.engine import SwarmEngine
 from swarm_ta_env.envs import contract as C
 from swarm_ta_env.envs import encoding as E
 from swarm_ta_env.scenarios import Scenario, make_scenario
+
+__all__ = ["SwarmTorchRLEnv", "make_env"]
 
 _TORCH_DTYPE = {np.float32: torch.float32, np.float64: torch.float64}
 _WORLD_FIELDS = frozenset(WorldConfig.__dataclass_fields__)
@@ -95,6 +100,7 @@ class SwarmTorchRLEnv(EnvBase):
         self._act_low = self.contract.action_low.astype(self._np_dtype)
         self._act_high = self.contract.action_high.astype(self._np_dtype)
         self.last_seeds: list[int] = []
+        self._started = False
         self._make_specs()
         if seed is not None:
             self.set_seed(seed)
@@ -146,8 +152,11 @@ class SwarmTorchRLEnv(EnvBase):
         envs = None
         if tensordict is not None and "_reset" in tensordict.keys():
             mask = tensordict.get("_reset").reshape(self.num_envs).cpu().numpy()
+            if self._started and not mask.any():  # nothing to reset: the current frame
+                return self._output(reward=None, done=self.engine.done)
             if not mask.all():
                 envs = np.flatnonzero(mask)
+                self._check_partial_reset(envs)
         todo = range(self.num_envs) if envs is None else envs.tolist()
         seeds = [self._seeds[b].next(self._pending[b]) for b in todo]
         for b in todo:
@@ -158,20 +167,26 @@ class SwarmTorchRLEnv(EnvBase):
         else:
             self._partial_reset(seeds, envs)
         self._fires[:] = self.engine.begin_tick()
+        self._started = True
         return self._output(reward=None, done=False)
 
-    def _partial_reset(self, seeds: list[int], envs: np.ndarray) -> None:
+    def _check_partial_reset(self, envs: np.ndarray) -> None:
         if "envs" not in inspect.signature(self.engine.reset).parameters:
             raise NotImplementedError(
                 f"partial reset of environments {envs.tolist()} out of {self.num_envs}: "
                 "SwarmEngine has no per-environment reset (reset(seeds, envs=...)) yet; every "
                 "episode has the same length, so a reset of all environments (an all-True "
                 "'_reset' mask, or none) is the supported case")
+
+    def _partial_reset(self, seeds: list[int], envs: np.ndarray) -> None:
         self.engine.reset(seeds, envs=envs)  # pragma: no cover - wired when the engine has it
         for b, s in zip(envs.tolist(), seeds, strict=True):
             self.last_seeds[b] = s
 
     def _step(self, tensordict: TensorDictBase) -> TensorDictBase:
+        if not self._started or self.engine.done:
+            raise RuntimeError("step() needs a running episode: call reset() first (every env's "
+                               "episode ended at the last step, or none was started)")
         a = tensordict.get((self.group, "action")).detach()
         A = a.cpu().numpy() if a.device.type != "cpu" else a.numpy()
         A = np.clip(A, self._act_low, self._act_high)
@@ -194,7 +209,7 @@ class SwarmTorchRLEnv(EnvBase):
         obs = np.empty((B, self.world.n_robots, c.obs_size), dtype=self._np_dtype)
         E.encode_observations(self.engine, self._fires, c.n_slots, obs)
         state = np.empty((B, c.state_size), dtype=self._np_dtype)
-        E.encode_state(self.engine, self._fires, state)
+        E.encode_state(self.engine, self._fires, self.world.arena_side_m, state)
         agents = {"observation": torch.from_numpy(obs)}
         if reward is not None:
             agents["reward"] = torch.from_numpy(reward.astype(self._np_dtype)[..., None])

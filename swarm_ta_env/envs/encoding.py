@@ -27,8 +27,10 @@ f and g are :class:`~swarm_ta_env.scenarios.GaussianMixture` (every built-in sce
 in [(1 - w) f_lo + w g_lo - 8.5 sigma, (1 - w) f_hi + w g_hi + 8.5 sigma], widened to include 0
 (the value before a robot's first loop), with f_lo .. f_hi the exact range of f on [0, 1] (a
 dense grid plus the mixture's Lipschitz bound). The 8.5 sigma noise bound is not a
-probabilistic choice: the engine draws its normals as Phi^-1(u) with u = (k + 1/2) 2^-53, so
-|noise| <= 8.30 sigma always (SPEC section 2). For callable f or g the Pi bounds are infinite.
+probabilistic choice: the engine draws its normals as Phi^-1(u) with u = (k + 1/2) 2^-53
+(:func:`swarm_ta_env.rng.uniform_open`), so every finite draw lies in [-8.30, 8.13] sigma. (One
+word in 2^53, k = 2^53 - 1, rounds to u = 1.0 and gives +inf: an engine matter, outside any
+bound.) For callable f or g the Pi bounds are infinite.
 rho lies in [-rho_bound, rho_bound], the bound of the rho action (raw: ``rho_limit``,
 normalized: ``rho_scale``).
 """
@@ -48,7 +50,7 @@ STATE_FIELDS = ("x", "pi", "y", "rho", "acting", "pos_x", "pos_y", "cos_heading"
 N_OWN = len(OWN_FIELDS)
 N_SLOT = len(SLOT_FIELDS)
 N_STATE = len(STATE_FIELDS)
-NOISE_BOUND_SIGMAS = 8.5  # the engine's normals never exceed 8.30 sigma (see the module docstring)
+NOISE_BOUND_SIGMAS = 8.5  # finite engine normals lie in [-8.30, 8.13] sigma (module docstring)
 _GRID = 4097
 
 
@@ -130,20 +132,22 @@ def encode_state_batch(x, pi, y, rho, fires, pos, heading, side, out):
 def encode_observations(engine, fires: np.ndarray, n_slots: int, out: np.ndarray) -> np.ndarray:
     """Fill ``out`` [B, N, D] with every robot's observation; ``fires`` bool[B, N] is the acting
     mask (all False after the last tick). A batch of one runs the serial kernel."""
-    args = (engine.genomes, engine.pi, engine.msg_y, engine.msg_rho, fires, engine.inbox_count,
-            engine.inbox_messages)
+    e = engine
     if out.shape[0] == 1:
-        encode_observations_env(*(a[0] for a in args), n_slots, out[0])
+        encode_observations_env(e.genomes[0], e.pi[0], e.msg_y[0], e.msg_rho[0], fires[0],
+                                e.inbox_count[0], e.inbox_messages[0], n_slots, out[0])
     else:
-        encode_observations_batch(*args, n_slots, out)
+        encode_observations_batch(e.genomes, e.pi, e.msg_y, e.msg_rho, fires, e.inbox_count,
+                                  e.inbox_messages, n_slots, out)
     return out
 
 
-def encode_state(engine, fires: np.ndarray, out: np.ndarray) -> np.ndarray:
-    """Fill ``out`` [B, 9 N] with the global state of every environment."""
+def encode_state(engine, fires: np.ndarray, side_m: float, out: np.ndarray) -> np.ndarray:
+    """Fill ``out`` [B, 9 N] with the global state of every environment (``side_m``: the
+    arena side in metres, which positions are divided by)."""
     args = (engine.genomes, engine.pi, engine.msg_y, engine.msg_rho, fires, engine.positions,
             engine.headings)
-    side = float(engine.world.arena_side_m)
+    side = float(side_m)
     if out.shape[0] == 1:
         encode_state_env(*(a[0] for a in args), side, out[0])
     else:

@@ -9,7 +9,7 @@ import warnings
 
 import numpy as np
 import pytest
-from pettingzoo.test import max_cycles_test, parallel_api_test, state_test
+from pettingzoo.test import api_test, max_cycles_test, parallel_api_test, parallel_seed_test, state_test
 
 from swarm_ta_env import swarm_task_allocation_v0 as stav0
 from swarm_ta_env.envs.contract import EpisodeSeeds, actions_to_raw
@@ -56,10 +56,12 @@ def test_max_cycles_test_passes_and_max_cycles_sets_the_episode_length():
         stav0.parallel_env(max_cycles=0)
 
 
-def test_default_spaces_pass_parallel_api_test():
+def test_default_spaces_pass_the_api_and_seed_tests_without_warnings():
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always")
         parallel_api_test(make(scenario="scenario2_noisy"), num_cycles=40)
+        api_test(stav0.env(**SMALL, scenario="scenario2_noisy"), num_cycles=30)
+        parallel_seed_test(lambda: make(scenario="scenario2_noisy"), num_cycles=40)
     assert [str(w.message) for w in caught] == []
 
 
@@ -149,6 +151,10 @@ def test_normalized_actions_map_onto_raw_as_documented():
     assert R.dtype == np.float64
     assert R.tolist() == [[0.0, -1.0, -4.0], [1.0, 1.0, 4.0], [0.5, 0.0, 0.0], [0.75, -0.25, -2.0]]
     assert actions_to_raw(A, "raw", 4.0).tolist() == A.astype(np.float64).tolist()
+    B = np.random.default_rng(0).uniform(-1.0, 1.0, size=(10000, 3))  # float64 inputs too
+    R = actions_to_raw(B, "normalized", 3.7)
+    assert np.array_equal(R[:, 0], (B[:, 0] + 1.0) / 2.0) and np.array_equal(R[:, 1], B[:, 1])
+    assert np.array_equal(R[:, 2], B[:, 2] * 3.7)
 
 
 def test_normalized_env_applies_the_mapped_actions():
