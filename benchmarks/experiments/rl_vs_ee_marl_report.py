@@ -5,9 +5,10 @@ gap, form two tight clusters: the gap is at least :data:`GROUP_GAP` (0.2 genome 
 width of every bump of the paper's f and g), each side has at least :data:`MIN_GROUP` robots
 (10% of 20) and a std of at most :data:`GROUP_STD` (half a bump width). Genomes spread at
 random (20 uniform draws) are not two groups. The **consensus bound** of a cell is
-max_x N ((1 - w) f(x) + w g(x)): the best total of a swarm whose robots all share one genome;
-a policy that does not split cannot have a peak total above it, while F*(w) (exact Pareto
-front) may need two groups.
+max_x N ((1 - w) f(x) + w g(x)): the best total of a swarm whose robots all share one genome.
+A swarm that converges to one genome is held at or below it once converged (a peak above it
+can only come from the transient while the initial genomes are still spread), while F*(w)
+(exact Pareto front) may need two groups.
 """
 
 from __future__ import annotations
@@ -123,7 +124,10 @@ def conclusion(summary: list[dict[str, Any]], scenario: str = "scenario2", w: fl
         top = max(learned, key=lambda e: e["two_groups"])
         text[-1] += (f"No learned policy splits in half of its runs (the most: {_label(top)}, "
                      f"{top['regime']}, {top['mode']}, {100 * top['two_groups']:.0f}%; final genome std "
-                     f"{top['final_genome_std']:.3f}), so they stay under the consensus bound.")
+                     f"{top['final_genome_std']:.3f}): they gather at one genome, where the total is at "
+                     f"most the consensus bound (best learned mean total {best['mean_total']:.2f} <= "
+                     f"{bound:.2f}; their peaks above it are the transient of the spread initial "
+                     "genomes), while bi-objective EE's two groups hold it above the bound.")
     return "\n\n".join(text)
 
 
