@@ -162,7 +162,8 @@ def markdown(summary: list[dict[str, Any]], training: dict[str, dict[str, Any]],
         lines += ["### Does any learned policy reach bi-objective EE in scenario 2 at w = 0.5?", "",
                   conclusion(summary), ""]
     lines += ["### Training", "",
-              "| model | trained on | robot transitions | wall time (s) | transitions / s |",
+              "| model | trained on | robot transitions | wall time (s) | transitions / s (SB3: rollout "
+              "only; MARL: whole training loop) |",
               "|---|---|---|---|---|"]
     for name, t in training.items():
         lines.append(f"| {name} | {t['trained_on']} | {t['timesteps']:,} | {t['wall_s']:.0f} | "
