@@ -42,9 +42,11 @@ COMMANDS: dict[str, Command] = {
     "report": Command("benchmarks.experiments.cli:register_report",
                       "write report.md and report.html of a results folder"),
     "train": Command("agents.learned.cli:register_train", "train a learned (SB3) swarm policy"),
-    "rl-vs-ee": Command("benchmarks.experiments.rl_vs_ee:register",
-                        "benchmark PPO against the four EE algorithms (two regimes); "
-                        "write into DIR/rl_vs_ee so that `swarm-ta report DIR` includes it"),
+    "train-marl": Command("agents.learned.marl.cli:add_parser",
+                          "train a MAPPO / IPPO swarm policy (TorchRL)"),
+    "rl-vs-ee": Command("benchmarks.experiments.rl_vs_ee_marl:add_parser",
+                        "learned policies (SB3 PPO, MAPPO, IPPO, with and without messages) vs the "
+                        "four EE algorithms, two regimes"),
     "benchmark": Command("benchmarks.leaderboard.cli:add_parser",
                          "score policies on the task suite (normalised by F*) and write a leaderboard"),
 }
@@ -80,7 +82,7 @@ def register(sub: argparse._SubParsersAction, name: str) -> None:
 
 def _unavailable(exc: ModuleNotFoundError) -> int:
     print(f"error: this command needs the '{exc.name}' package; install with "
-          "pip install \"torch==2.13.0\" -e \".[rl]\"", file=sys.stderr)
+          "pip install \"torch==2.13.0\" -e \".[rl,marl]\"", file=sys.stderr)
     return 2
 
 
