@@ -36,6 +36,7 @@ from agents.registry import PAPER_ALGORITHMS
 from benchmarks.throughput.compile_probe import measure_compile
 from benchmarks.throughput.estimates import measure_experiment, reproduction_episodes
 from benchmarks.throughput.harness import machine_info, numba_threads, result_row
+from benchmarks.throughput.marl import measure_marl
 from benchmarks.throughput.paths import (
     cost_ratios,
     measure_engine,
@@ -64,7 +65,7 @@ __all__ = ["GRID_B", "GRID_N", "PAPER_ALGORITHMS", "PATHS", "QUICK_GRID_B", "QUI
            "TARGET_COST_RATIO_MAX", "TARGET_EE_N20_B1024", "TARGET_HELP_S_MAX", "TARGET_PETTINGZOO",
            "TARGET_REPRODUCTION_S_MAX", "TARGET_RUN_ONE_SEED_S_MAX", "TARGET_STATIC_N20_B1024",
            "cost_ratios", "machine_info", "measure_compile", "measure_engine", "measure_experiment",
-           "measure_grid", "measure_kernel_load", "measure_pettingzoo", "measure_policy_cost",
+           "measure_grid", "measure_kernel_load", "measure_marl", "measure_pettingzoo", "measure_policy_cost",
            "measure_startup", "numba_threads", "reproduction_episodes", "result_row", "run_all"]
 
 
@@ -74,8 +75,9 @@ def run_all(*, quick: bool = False, seconds: float | None = None, compile_cold: 
 
     Full: the static grid B in {1, 64, 1024} x N in {20, 200, 2000} on both paths, cost ratios,
     the fused B = 1024, N = 20 cell on one thread (parallel efficiency), bi-objective EE at
-    B = 1024, N = 20, PettingZoo, start-up (``swarm-ta --help``, a one-seed ``run``, loading
-    the cached kernels; 5 fresh processes each), a Table-1 cell and the reproduction estimate
+    B = 1024, N = 20, PettingZoo, the native TorchRL env and MAPPO training
+    (:mod:`~benchmarks.throughput.marl`; quick: the native env only), start-up
+    (``swarm-ta --help``, a one-seed ``run``, loading the cached kernels; 5 fresh processes each), a Table-1 cell and the reproduction estimate
     (in process, and one numba thread per worker process), cold compilation (``compile_cold``;
     default: not with ``quick``). ``quick``: B in {1, 64} x N in {20, 200}, EE at B = 64,
     0.1 s cells, one process per start-up figure, a 5-seed x 10 s cell (a few seconds).
@@ -96,6 +98,8 @@ def run_all(*, quick: bool = False, seconds: float | None = None, compile_cold: 
     for actions in ("static", "random"):
         note(f"pettingzoo {actions}")
         measurements.append(measure_pettingzoo(20, actions=actions, seconds=secs))
+    note("multi-agent RL")
+    measurements += measure_marl(quick=quick, seconds=secs)
     note("start-up")
     measurements += measure_startup(repeats=1 if quick else 5)
     measurements.append(measure_kernel_load(repeats=1 if quick else 5))
