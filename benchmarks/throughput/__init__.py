@@ -77,8 +77,9 @@ def run_all(*, quick: bool = False, seconds: float | None = None, compile_cold: 
     the fused B = 1024, N = 20 cell on one thread (parallel efficiency), bi-objective EE at
     B = 1024, N = 20, PettingZoo, the native TorchRL env and MAPPO training
     (:mod:`~benchmarks.throughput.marl`; quick: the native env only), start-up
-    (``swarm-ta --help``, a one-seed ``run``, loading the cached kernels; 5 fresh processes each), a Table-1 cell and the reproduction estimate
-    (in process, and one numba thread per worker process), cold compilation (``compile_cold``;
+    (``swarm-ta --help``, a one-seed ``run``, loading the cached kernels; 5 fresh processes
+    each), a Table-1 cell and the reproduction estimate (in process, and one numba thread per
+    worker process), cold compilation (``compile_cold``;
     default: not with ``quick``). ``quick``: B in {1, 64} x N in {20, 200}, EE at B = 64,
     0.1 s cells, one process per start-up figure, a 5-seed x 10 s cell (a few seconds).
     ``seconds``: minimum wall time per cell (default 1.5 s, quick 0.1 s)."""
