@@ -38,7 +38,7 @@ COMMANDS: dict[str, Command] = {
     "experiment": Command("benchmarks.experiments.cli:register_experiment",
                           "run one experiment (resumable) and draw its figures"),
     "reproduce": Command("benchmarks.experiments.cli:register_reproduce",
-                         "run all seven experiments of the paper and write the report"),
+                         "run the seven experiments of the paper and the ablations; write the report"),
     "report": Command("benchmarks.experiments.cli:register_report",
                       "write report.md and report.html of a results folder"),
     "train": Command("agents.learned.cli:register_train", "train a learned (SB3) swarm policy"),
