@@ -60,7 +60,8 @@ def register_experiment(sub: argparse._SubParsersAction) -> None:
 
 def register_reproduce(sub: argparse._SubParsersAction) -> None:
     """Add ``swarm-ta reproduce``."""
-    p = sub.add_parser("reproduce", help="run the seven experiments of the paper and the ablations; write the report",
+    p = sub.add_parser("reproduce",
+                       help="run the seven experiments of the paper and the ablations; write the report",
                        description="Run every experiment of SPEC section 7 and the ablations into "
                                    "DIR/<id>/, draw the figures and write DIR/report.md and "
                                    "DIR/report.html.")
