@@ -19,6 +19,7 @@ import numpy as np
 from numba import njit
 
 _TWO_M53 = 1.0 / 9007199254740992.0  # 2**-53
+_BELOW_ONE = 1.0 - _TWO_M53  # the largest float64 below 1
 _SQRT2 = math.sqrt(2.0)
 _SQRT2PI = math.sqrt(2.0 * math.pi)
 
@@ -70,9 +71,12 @@ def next_u64(s: np.ndarray) -> np.uint64:
 
 @njit(cache=True)
 def uniform_open(s: np.ndarray) -> float:
-    """One uniform draw in the open interval (0, 1): (k + 1/2) 2**-53, k in [0, 2**53)."""
+    """One uniform draw in the open interval (0, 1): (k + 1/2) 2**-53, k in [0, 2**53), rounded
+    to float64; k = 2**53 - 1 would round to 1.0 and gives the largest float below 1 instead
+    (so an exponential draw is never 0 and a normal one never infinite)."""
     k = next_u64(s) >> np.uint64(11)
-    return (float(k) + 0.5) * _TWO_M53
+    u = (float(k) + 0.5) * _TWO_M53
+    return u if u < 1.0 else _BELOW_ONE
 
 
 @njit(cache=True)

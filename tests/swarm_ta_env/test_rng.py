@@ -213,3 +213,18 @@ def test_streams_of_different_seeds_and_roles_are_independent() -> None:
         assert abs(np.corrcoef(draws[a], draws[b])[0, 1]) < 4 / math.sqrt(n)
     # lag-1 autocorrelation within a stream, same bound
     assert abs(np.corrcoef(draws["s0"][:-1], draws["s0"][1:])[0, 1]) < 4 / math.sqrt(n)
+
+
+def test_uniform_open_stays_below_one_for_the_top_word() -> None:
+    # craft a xoshiro256** state whose next output has its top 53 bits set (k = 2**53 - 1),
+    # the one word for which (k + 1/2) 2**-53 rounds to 1.0 in float64
+    from swarm_ta_env.rng import exponential, uniform_open
+
+    mask, target = 2**64 - 1, 2**64 - 1  # output = rotl(s1 * 5, 7) * 9
+    y = target * pow(9, -1, 2**64) & mask
+    s1 = ((y >> 7) | (y << 57)) & mask
+    s1 = s1 * pow(5, -1, 2**64) & mask
+    state = np.array([1, s1, 2, 3], dtype=np.uint64)
+    u = uniform_open(state.copy())
+    assert 0.0 < u < 1.0 and u == 1.0 - 2.0**-53
+    assert exponential(state.copy(), 1.0) > 0.0
