@@ -5,13 +5,12 @@ from __future__ import annotations
 
 import math
 from dataclasses import replace
-from pathlib import Path
 
 import numpy as np
 import pandas as pd
 import pytest
 
-from benchmarks.experiments.ablation_report import parse_spec8, spec8_reference, spec8_rows
+from benchmarks.experiments.ablation_report import parse_spec8, spec8_reference, spec8_rows, spec_path
 from benchmarks.experiments.ablations import (
     ABLATION_IDS,
     CONFIRMED,
@@ -165,8 +164,10 @@ def test_parse_spec8_reads_only_section_8():
 def test_shared_spec_parses_when_present():
     nums, seeds, source = spec8_reference()
     assert len(nums) == 7 and seeds >= 20
-    shared = Path("/work/shared/SPEC.md")
-    if shared.is_file():
+    shared = spec_path()  # ../shared/SPEC.md beside the checkout (CI lays it there), if any
+    if shared is None:
+        assert "vendored copy" in source
+    else:
         assert "parsed from" in source and nums == parse_spec8(shared.read_text())[0]
 
 
