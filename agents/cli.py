@@ -31,7 +31,14 @@ from agents.base import LoopView, Policy
 from agents.loop import EpisodeResults, run_episodes
 from agents.registry import SB3_PREFIX, make_policy, policy_names
 from swarm_ta_env import layout as L
-from swarm_ta_env.config import CONTROL_MODES, MESSAGE_MODELS, WorldConfig, check_range
+from swarm_ta_env.config import (
+    AUTO_ARENA,
+    CONTROL_MODES,
+    MESSAGE_MODELS,
+    WorldConfig,
+    check_range,
+    resolve_arena_side,
+)
 from swarm_ta_env.engine import SwarmEngine
 from swarm_ta_env.metrics import METRIC_NAMES
 from swarm_ta_env.scenarios import Scenario, make_scenario, scenario_names
@@ -64,6 +71,9 @@ def _add_cell_options(p: argparse.ArgumentParser) -> None:
     p.add_argument("--n-robots", type=int, default=None, help="robots per swarm (default 20)")
     p.add_argument("--comm-range", type=float, default=None,
                    help="communication range in m (default 0.5)")
+    p.add_argument("--arena-side", default=None, metavar="M",
+                   help=f"side of the square arena in m (default 2), or {AUTO_ARENA!r}: "
+                        "2 sqrt(N / 20) m, the paper's density of 5 robots per m^2 at any N")
     p.add_argument("--dt", type=float, default=None, help="physics tick in s (default 0.01)")
     p.add_argument("--message-model", choices=MESSAGE_MODELS, default=None,
                    help="inbox (default) or snapshot (SPEC section 2)")
@@ -76,6 +86,11 @@ def world_from_args(args: argparse.Namespace) -> WorldConfig:
     value raises ValueError naming the option."""
     changes = {field: getattr(args, dest) for dest, field in WORLD_OPTIONS.items()
                if getattr(args, dest, None) is not None}
+    side = getattr(args, "arena_side", None)
+    if side is not None:
+        n = changes.get("n_robots", WorldConfig.n_robots)
+        check_range("--n-robots", n, 1, integer=True)
+        changes["arena_side_m"] = resolve_arena_side(side, int(n), "--arena-side")
     try:
         return WorldConfig(**changes)
     except ValueError as exc:

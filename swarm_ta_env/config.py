@@ -151,3 +151,32 @@ class WorldConfig:
         ``reference_n`` robots in a ``reference_side_m`` square."""
         side = reference_side_m * math.sqrt(n_robots / reference_n)
         return cls(n_robots=n_robots, arena_side_m=side, **kwargs)
+
+
+AUTO_ARENA = "auto"  # arena side that keeps the paper's density (SPEC section 9)
+PAPER_N_ROBOTS = 20
+PAPER_ARENA_SIDE_M = 2.0
+
+
+def density_side_m(n_robots: int) -> float:
+    """Arena side (m) that keeps the paper's density, 20 robots in 2 m x 2 m (5 robots per
+    m^2): 2 sqrt(N / 20) m (SPEC section 9)."""
+    check_range("n_robots", n_robots, 1, integer=True)
+    return PAPER_ARENA_SIDE_M * math.sqrt(n_robots / PAPER_N_ROBOTS)
+
+
+def resolve_arena_side(value: Any, n_robots: int, name: str = "arena_side_m") -> float:
+    """An arena side in m from a number (> 0) or ``"auto"`` (:func:`density_side_m` of
+    ``n_robots``); anything else raises ValueError naming ``name``, the value and the range."""
+    side = value
+    if isinstance(value, str):
+        if value.strip().lower() == AUTO_ARENA:
+            return density_side_m(n_robots)
+        try:
+            side = float(value)
+        except ValueError:
+            side = None
+    if not (isinstance(side, numbers.Real) and not isinstance(side, bool)
+            and math.isfinite(float(side)) and float(side) > 0):
+        raise ValueError(f"{name} must be a number in (0, inf) or {AUTO_ARENA!r}, got {value!r}")
+    return float(side)

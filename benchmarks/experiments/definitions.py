@@ -1,7 +1,7 @@
 """Experiments as data: a declarative grid of runs, loaded from TOML.
 
 An experiment is the Cartesian product of its grid axes (scenario x algorithm x w x sigma_exp
-x comm range x noise x message model); one point of the product is a *cell*, run for every
+x comm range x noise x message model x swarm size); one point of the product is a *cell*, run for every
 seed. The seven experiments of SPEC section 7 ship as ``defs/<id>.toml`` (with extras beyond
 the paper, e.g. ``sigma_sweep_clip``); copy one, edit it and pass the file to
 ``swarm-ta experiment FILE --out DIR``. Format (every key but ``id`` and the
@@ -24,9 +24,12 @@ grid's ``scenario`` / ``algorithm`` is optional; defaults shown)::
     comm_range_m = [0.5]
     noise_std = ["scenario"]            # numbers >= 0, or "scenario" = the scenario's own
     message_model = ["inbox"]           # "inbox" and/or "snapshot"
+    n_robots = [20, 1000]               # swarm sizes (absent: the world's n_robots, 20)
 
     [world]                             # any other swarm_ta_env.config.WorldConfig field
     dt_s = 0.01
+    arena_side_m = "auto"               # a side in m, or "auto": 2 sqrt(N / 20) m, the
+                                        # paper's density at every N (SPEC section 9)
 
     [policy]                            # extra options of the rule-based policies
     mutation = "truncated"
@@ -57,17 +60,14 @@ import itertools
 import json
 import math
 import re
-import tomllib
 from dataclasses import asdict, dataclass, field, fields, replace
-from importlib import resources
-from pathlib import Path
 from typing import Any
 
 from agents.plugins import is_plugin_name
 from agents.registry import POLICIES, SB3_PREFIX
 from agents.rule_based import DEFAULT_SIGMA_EXP
 from benchmarks.experiments.figure_kinds import FIGURE_KINDS
-from swarm_ta_env.config import MESSAGE_MODELS, WorldConfig, check_range
+from swarm_ta_env.config import MESSAGE_MODELS, WorldConfig, check_range, resolve_arena_side
 from swarm_ta_env.scenarios import scenario_names
 
 TABLE2 = "table2"
@@ -77,7 +77,7 @@ _ID_RE = re.compile(r"^[A-Za-z0-9_-]+$")
 _TOP_KEYS = {"id", "title", "paper", "reproduce", "seeds", "seed_offset", "duration_s", "grid", "world",
              "policy", "record", "figures", "quick"}
 _GRID_KEYS = ("scenario", "algorithm", "w", "sigma_exp", "comm_range_m", "noise_std",
-              "message_model")
+              "message_model", "n_robots")
 _WORLD_RESERVED = {"duration_s", "comm_range_m", "message_model"}
 
 
@@ -102,13 +102,17 @@ class Cell:
     comm_range_m: float
     noise_std: float | str
     message_model: str
+    n_robots: int | None = None
 
     @property
     def cell_id(self) -> str:
         """Readable unique key, e.g.
-        ``scenario1/baseline_ee/w=0.5/sigma=table2/comm=0.5/noise=scenario/inbox``."""
+        ``scenario1/baseline_ee/w=0.5/sigma=table2/comm=0.5/noise=scenario/inbox`` (plus
+        ``/N=1000`` when the definition has a ``grid.n_robots`` axis)."""
+        size = "" if self.n_robots is None else f"/N={self.n_robots}"
         return (f"{self.scenario}/{self.algorithm}/w={self.w:g}/sigma={_setting_text(self.sigma_exp)}/"
-                f"comm={self.comm_range_m:g}/noise={_setting_text(self.noise_std)}/{self.message_model}")
+                f"comm={self.comm_range_m:g}/noise={_setting_text(self.noise_std)}/{self.message_model}"
+                f"{size}")
 
     @property
     def resolved_sigma_exp(self) -> float | None:
@@ -139,6 +143,7 @@ class ExperimentDefinition:
     comm_range_m: tuple[float, ...] = (0.5,)
     noise_std: tuple[float | str, ...] = (SCENARIO_NOISE,)
     message_model: tuple[str, ...] = ("inbox",)
+    n_robots: tuple[int | None, ...] = (None,)  # None: the world's n_robots
     seeds: int = 20
     seed_offset: int = 0
     duration_s: float = 60.0
@@ -156,6 +161,7 @@ class ExperimentDefinition:
         _validate(self)
         for k in ("w", "comm_range_m"):
             object.__setattr__(self, k, tuple(float(v) for v in getattr(self, k)))
+        object.__setattr__(self, "n_robots", tuple(None if n is None else int(n) for n in self.n_robots))
         for k, keep in (("sigma_exp", TABLE2), ("noise_std", SCENARIO_NOISE)):
             object.__setattr__(self, k, tuple(v if v == keep else float(v) for v in getattr(self, k)))
         object.__setattr__(self, "duration_s", float(self.duration_s))
@@ -177,9 +183,20 @@ class ExperimentDefinition:
         return len(self.cells()) * self.seeds
 
     def world_config(self, cell: Cell) -> WorldConfig:
-        """The world of a cell (definition's world overrides, duration, range, messages)."""
-        return WorldConfig(**dict(self.world), duration_s=self.duration_s,
+        """The world of a cell (definition's world overrides, swarm size, duration, range,
+        messages; ``arena_side_m = "auto"`` resolved for the cell's N)."""
+        return WorldConfig(**self._world_fields(cell.n_robots), duration_s=self.duration_s,
                            comm_range_m=cell.comm_range_m, message_model=cell.message_model)
+
+    def _world_fields(self, n_robots: int | None) -> dict[str, Any]:
+        world = dict(self.world)
+        if n_robots is not None:
+            world["n_robots"] = n_robots
+        if "arena_side_m" in world:
+            world["arena_side_m"] = resolve_arena_side(
+                world["arena_side_m"], world.get("n_robots", WorldConfig.n_robots),
+                "[world] arena_side_m")
+        return world
 
     def policy_kwargs(self, cell: Cell) -> dict[str, Any]:
         """Options passed to make_policy for a cell (none for learned policies)."""
@@ -208,6 +225,8 @@ class ExperimentDefinition:
     def results_key(self) -> dict[str, Any]:
         """Every field that changes the results table (what :meth:`hash` covers)."""
         d = {k: v for k, v in asdict(self).items() if k not in ("title", "paper", "figures", "quick")}
+        if self.n_robots == (None,):  # no swarm-size axis: the key (hash) of older definitions
+            del d["n_robots"]
         d["schema_version"] = SCHEMA_VERSION
         return json.loads(json.dumps(d))
 
@@ -233,7 +252,8 @@ def from_dict(d: dict[str, Any]) -> ExperimentDefinition:
     """Rebuild a definition from :meth:`ExperimentDefinition.to_dict` output."""
     kw = dict(d)
     for k in (*_GRID_KEYS,):
-        kw[k] = tuple(kw[k])
+        if k in kw:  # n_robots is absent from definitions written before it existed
+            kw[k] = tuple(kw[k])
     kw["world"] = tuple(tuple(p) for p in kw.get("world", ()))
     kw["policy"] = tuple(tuple(p) for p in kw.get("policy", ()))
     kw["figures"] = tuple(tuple(p) for p in kw.get("figures", ()))
@@ -289,63 +309,6 @@ def _as_list(v: Any, name: str, source: str) -> list[Any]:
     return v
 
 
-def load_definition(id_or_path: str | Path) -> ExperimentDefinition:
-    """A shipped definition by id (``"w_sweep_s1"``) or a TOML file path."""
-    text, source = _definition_text(id_or_path)
-    try:
-        data = tomllib.loads(text)
-    except tomllib.TOMLDecodeError as exc:
-        raise ValueError(f"{source}: not valid TOML ({exc})") from None
-    return parse_definition(data, source)
-
-
-def _shipped_tables() -> dict[str, dict[str, Any]]:
-    """The TOML table of every shipped ``defs/<id>.toml``, by id (its file name)."""
-    out = {}
-    for p in sorted(resources.files("benchmarks.experiments").joinpath("defs").iterdir(),
-                    key=lambda p: p.name):
-        if p.name.endswith(".toml"):
-            data = tomllib.loads(p.read_text())
-            if data.get("id") != p.name[:-5]:
-                raise ValueError(f"defs/{p.name}: its id {data.get('id')!r} differs from its file name")
-            out[p.name[:-5]] = data
-    return out
-
-
-def _reproduction_ids() -> tuple[str, ...]:
-    """Ids of the shipped definitions with a ``reproduce`` position, in that order."""
-    order = {i: t["reproduce"] for i, t in _shipped_tables().items() if "reproduce" in t}
-    if len(set(order.values())) != len(order):
-        raise ValueError(f"shipped definitions share a reproduce position: {order}")
-    return tuple(sorted(order, key=order.__getitem__))
-
-
-# the experiments of `swarm-ta reproduce` (SPEC section 7), in order: from defs/, nowhere else
-EXPERIMENT_IDS: tuple[str, ...] = _reproduction_ids()
-
-
-def shipped_ids() -> list[str]:
-    """Ids of every shipped definition: the reproduction's (:data:`EXPERIMENT_IDS`), then the
-    extras (e.g. ``sigma_sweep_clip``: Table 1 with clipped instead of truncated mutations)."""
-    return [*EXPERIMENT_IDS, *(i for i in _shipped_tables() if i not in EXPERIMENT_IDS)]
-
-
-def _definition_text(id_or_path: str | Path) -> tuple[str, str]:
-    name = str(id_or_path)
-    if _ID_RE.match(name) and name in shipped_ids():
-        return resources.files("benchmarks.experiments").joinpath(f"defs/{name}.toml").read_text(), name
-    path = Path(name)
-    if not path.is_file():
-        raise ValueError(f"{name!r} is neither a shipped experiment id ({', '.join(shipped_ids())}) "
-                         "nor an existing TOML file")
-    return path.read_text(), str(path)
-
-
-def builtin_definitions() -> list[ExperimentDefinition]:
-    """The experiments of ``swarm-ta reproduce`` (SPEC section 7), in order."""
-    return [load_definition(i) for i in EXPERIMENT_IDS]
-
-
 def _validate(d: ExperimentDefinition) -> None:
     if not isinstance(d.id, str) or not _ID_RE.match(d.id):
         raise ValueError(f"id must match [A-Za-z0-9_-]+, got {d.id!r}")
@@ -379,6 +342,11 @@ def _validate(d: ExperimentDefinition) -> None:
     for m in d.message_model:
         if m not in MESSAGE_MODELS:
             raise ValueError(f"grid.message_model must be one of {MESSAGE_MODELS}, got {m!r}")
+    for n in d.n_robots:
+        if n is not None:
+            check_range("grid.n_robots", n, 1, integer=True)
+    if d.n_robots != (None,) and "n_robots" in dict(d.world):
+        raise ValueError("[world] n_robots and grid.n_robots both set the swarm size: keep one")
     for k in _GRID_KEYS:
         vals = getattr(d, k)
         if len(set(vals)) != len(vals):
@@ -391,7 +359,8 @@ def _validate(d: ExperimentDefinition) -> None:
     if set(world) - allowed:
         raise ValueError(f"[world]: unknown fields {sorted(set(world) - allowed)}; "
                          f"allowed: {sorted(allowed)}")
-    WorldConfig(**world, duration_s=d.duration_s)  # validates the values
+    for n in d.n_robots:
+        WorldConfig(**d._world_fields(n), duration_s=d.duration_s)  # validates the values
     for name, kind in d.figures:
         if kind not in FIGURE_KINDS:
             raise ValueError(f"figures.{name}: unknown figure kind {kind!r}; "
@@ -401,3 +370,15 @@ def _validate(d: ExperimentDefinition) -> None:
     check_range("quick.duration_s", d.quick.duration_s, 0, lo_open=True)
     if d.variant not in ("full", "quick"):
         raise ValueError(f"variant must be 'full' or 'quick', got {d.variant!r}")
+
+
+# the shipped definitions (defs/*.toml) and the loader live in .shipped; re-exported here
+from benchmarks.experiments.shipped import (  # noqa: E402  (shipped imports parse_definition)
+    EXPERIMENT_IDS,
+    builtin_definitions,
+    load_definition,
+    shipped_ids,
+)
+
+__all__ = ["EXPERIMENT_IDS", "Cell", "ExperimentDefinition", "QuickSettings", "builtin_definitions",
+           "expand_range", "from_dict", "load_definition", "parse_definition", "shipped_ids"]

@@ -11,7 +11,8 @@ from dataclasses import dataclass
 
 # the axes results are grouped by: a figure shows the axes its kind lists in ``inside`` and one
 # figure is drawn per combination of the other axes that vary in the results
-GROUP_AXES = ("scenario", "w", "sigma_exp_setting", "comm_range_m", "noise_std_setting", "message_model")
+GROUP_AXES = ("scenario", "w", "sigma_exp_setting", "comm_range_m", "noise_std_setting", "message_model",
+              "n_robots")
 
 
 @dataclass(frozen=True)
