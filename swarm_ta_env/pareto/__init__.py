@@ -6,6 +6,9 @@ L = sum_n f(x_n) and G = N g(xbar), x in [0, 1]^N.
 * ``method="exact"``: grid max-plus convolution (:mod:`.exact`), a lower bound within
   ``front.error_bound`` of the true front, in well under a second at N = 20, R = 1000.
 * ``method="nsga2"``: pymoo NSGA-II on the N-variable problem, as in the paper (:mod:`.nsga2`).
+* the large-N limit of the per-robot optimum, F*(w) / N -> phi(w) (:mod:`.limit`): an upper
+  bound of F*(w) / N at every N, used by :func:`optimality_gap` beyond ``EXACT_MAX_N`` robots,
+  where the DP's O((N R)^2) cost is too large.
 
 Fronts are cached on disk and in memory (:mod:`.cache`). Typical use::
 
@@ -36,12 +39,32 @@ from swarm_ta_env.pareto.front import (
     method_settings,
     non_dominated,
 )
+from swarm_ta_env.pareto.limit import LimitOptimum, limit_best_total, limit_optimum
 from swarm_ta_env.scenarios import Scenario, make_scenario
 
+EXACT_MAX_N = 50  # optimality_gap: the max-plus DP up to this N (~2 s at R = 1000), the limit beyond
+
 __all__ = [
-    "DEFAULT_GRID", "DEFAULT_N_GEN", "DEFAULT_POP_SIZE", "DEFAULT_SEED", "METHODS", "ErrorBound",
-    "FrontQuality", "ParetoFront", "best_total", "front_quality", "max_plus_convolve",
-    "method_settings", "non_dominated", "optimality_gap", "pareto_front",
+    "DEFAULT_GRID",
+    "DEFAULT_N_GEN",
+    "DEFAULT_POP_SIZE",
+    "DEFAULT_SEED",
+    "EXACT_MAX_N",
+    "METHODS",
+    "ErrorBound",
+    "FrontQuality",
+    "LimitOptimum",
+    "ParetoFront",
+    "best_total",
+    "best_total_per_robot",
+    "front_quality",
+    "limit_best_total",
+    "limit_optimum",
+    "max_plus_convolve",
+    "method_settings",
+    "non_dominated",
+    "optimality_gap",
+    "pareto_front",
 ]
 
 
@@ -88,13 +111,25 @@ def best_total(scenario: str | Scenario, w: float | np.ndarray, n_robots: int = 
     return front.best_total(w)
 
 
+def best_total_per_robot(scenario: str | Scenario, w: float | np.ndarray,
+                         n_robots: int = 20) -> float | np.ndarray:
+    """F*(w) / N: the exact front's up to ``EXACT_MAX_N`` robots, the large-N limit phi(w)
+    beyond (an upper bound of F*(w) / N at every N; :mod:`.limit`)."""
+    check_range("n_robots", n_robots, 1, integer=True)
+    if n_robots <= EXACT_MAX_N:
+        return best_total(scenario, w, int(n_robots)) / int(n_robots)
+    return limit_best_total(scenario, w)
+
+
 def optimality_gap(scenario: str | Scenario, w: float | np.ndarray, peak_total: float | np.ndarray,
                    n_robots: int = 20) -> float | np.ndarray:
-    """F*(w) - peak_total with the exact front (broadcast over arrays of w and peak_total).
+    """N F*(w) / N - peak_total (broadcast over arrays of w and peak_total), with
+    :func:`best_total_per_robot`: the exact front up to ``EXACT_MAX_N`` robots, N phi(w) beyond.
 
     ``peak_total`` is a run's F(t*) = (1 - w) L(t*) + w G(t*). The gap is >= 0 up to the grid
-    error bound (a run may beat the grid front by at most (1 - w) eps_L + w eps_G).
+    error bound (a run may beat the grid front by at most (1 - w) eps_L + w eps_G; with the
+    limit, by N times :attr:`LimitOptimum.error`, about 1e-4 per robot).
     """
     peak = np.asarray(peak_total, dtype=np.float64)
-    gap = np.asarray(best_total(scenario, w, n_robots), dtype=np.float64) - peak
+    gap = int(n_robots) * np.asarray(best_total_per_robot(scenario, w, n_robots), dtype=np.float64) - peak
     return float(gap) if gap.ndim == 0 else gap
