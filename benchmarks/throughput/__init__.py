@@ -5,7 +5,8 @@ Split by concern: :mod:`~benchmarks.throughput.harness` (the result row, machine
 :mod:`~benchmarks.throughput.paths` (engine, fused, policy and PettingZoo throughput),
 :mod:`~benchmarks.throughput.estimates` (a Table-1 cell, the reproduction estimate),
 :mod:`~benchmarks.throughput.compile_probe` (cold compilation),
-:mod:`~benchmarks.throughput.startup` (command start-up, cached-kernel loading);
+:mod:`~benchmarks.throughput.startup` (command start-up, cached-kernel loading),
+:mod:`~benchmarks.throughput.scaling` (cost per robot-tick vs N, memory, 1e5 and 1e6 robots);
 :func:`run_all` runs them all.
 
 Every ``measure_*`` function returns one plain dict (JSON-ready) with at least::
@@ -43,6 +44,7 @@ from benchmarks.throughput.paths import (
     measure_pettingzoo,
     measure_policy_cost,
 )
+from benchmarks.throughput.scaling import run_scaling
 from benchmarks.throughput.startup import measure_kernel_load, measure_startup
 from benchmarks.throughput.targets import (
     GRID_B,
@@ -65,7 +67,8 @@ __all__ = ["GRID_B", "GRID_N", "PAPER_ALGORITHMS", "PATHS", "QUICK_GRID_B", "QUI
            "TARGET_REPRODUCTION_S_MAX", "TARGET_RUN_ONE_SEED_S_MAX", "TARGET_STATIC_N20_B1024",
            "cost_ratios", "machine_info", "measure_compile", "measure_engine", "measure_experiment",
            "measure_grid", "measure_kernel_load", "measure_pettingzoo", "measure_policy_cost",
-           "measure_startup", "numba_threads", "reproduction_episodes", "result_row", "run_all"]
+           "measure_startup", "numba_threads", "reproduction_episodes", "result_row", "run_all",
+           "run_scaling"]
 
 
 def run_all(*, quick: bool = False, seconds: float | None = None, compile_cold: bool | None = None,
@@ -78,7 +81,8 @@ def run_all(*, quick: bool = False, seconds: float | None = None, compile_cold: 
     the cached kernels; 5 fresh processes each), a Table-1 cell and the reproduction estimate
     (in process, and one numba thread per worker process), cold compilation (``compile_cold``;
     default: not with ``quick``). ``quick``: B in {1, 64} x N in {20, 200}, EE at B = 64,
-    0.1 s cells, one process per start-up figure, a 5-seed x 10 s cell (a few seconds).
+    0.1 s cells, one process per start-up figure, a 5-seed x 10 s cell (a few seconds). Both
+    end with :func:`~benchmarks.throughput.scaling.run_scaling` (large swarms).
     ``seconds``: minimum wall time per cell (default 1.5 s, quick 0.1 s)."""
     secs = (0.1 if quick else 1.5) if seconds is None else seconds
     check_range("seconds", secs, 0, 600)
@@ -105,6 +109,7 @@ def run_all(*, quick: bool = False, seconds: float | None = None, compile_cold: 
     else:
         measurements += measure_experiment(20, 60.0, repeats=3)
         measurements += measure_experiment(20, 60.0, repeats=3, threads=1)
+    measurements += run_scaling(quick=quick, seconds=secs, progress=note)  # large swarms
     if compile_cold:
         note("cold compilation")
         measurements.append(measure_compile())

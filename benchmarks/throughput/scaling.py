@@ -1,0 +1,129 @@
+"""Large swarms: cost per robot-tick against N, memory per robot, real-time factor, N = 1e6.
+
+Every world keeps the paper's density (:func:`swarm_ta_env.config.density_side_m`, 5 robots per
+m^2), so a robot has about the same number of neighbours at every N and the cost per
+robot-tick should not grow with N (uniform neighbour grid). Rows are those of
+:func:`benchmarks.throughput.result_row`:
+
+- ``scaling/B{B}/N{N}``: :func:`~benchmarks.throughput.paths.measure_engine` on the fused path
+  (static policy), with ``ns_per_robot_tick`` and ``cost_vs_n20`` (cost per robot-tick over
+  that of the smallest N at the same B);
+- ``memory/N{N}``: bytes per robot of the engine's arrays (``EngineState``, from ``nbytes``),
+  split into what grows with N and the fixed part (the neighbour grid's cells);
+- ``real_time/{algorithm}/N{N}``: one swarm, rate in simulated seconds per wall second
+  (``x real time``; target 2 for 100,000 robots, issue 12);
+- ``N = 1,000,000``: the same, at one million robots.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable
+from typing import Any
+
+import numpy as np
+
+from benchmarks.throughput.harness import result_row
+from benchmarks.throughput.paths import measure_engine
+from swarm_ta_env.config import WorldConfig, check_range
+
+SCALING_N = (20, 200, 2000, 20_000, 100_000)
+QUICK_SCALING_N = (20, 200, 2000)
+SCALING_B = (1, 1024)
+REAL_TIME_N = 100_000
+MILLION = 1_000_000
+TARGET_REAL_TIME_100K = 2.0  # one swarm of 100,000 robots >= 2x real time (issue 12)
+MEMORY_BUDGET_BYTES = 3 * 2**30  # largest B x N state a scaling cell may allocate
+
+
+def state_bytes(n_envs: int, n_robots: int, **world: Any) -> dict[str, int]:
+    """Bytes of every array of the engine's state for B = ``n_envs`` swarms of N robots at the
+    paper's density (allocated, then measured with ``nbytes``; no tick is run)."""
+    from swarm_ta_env.engine import SwarmEngine
+
+    engine = SwarmEngine(WorldConfig.at_density(int(n_robots), **world), "scenario1", 0.5, int(n_envs))
+    return {k: int(a.nbytes) for k, a in vars(engine.state).items() if isinstance(a, np.ndarray)}
+
+
+def measure_memory(n_robots: int = REAL_TIME_N) -> dict[str, Any]:
+    """Bytes per robot of one swarm's state at N (and at 2N, to split the part that grows with
+    N, ``per_robot_bytes``, from the fixed part, ``fixed_bytes``)."""
+    check_range("n_robots", n_robots, 2, integer=True)
+    one, two = sum(state_bytes(1, n_robots).values()), sum(state_bytes(1, 2 * n_robots).values())
+    per_robot = (two - one) / n_robots
+    parts = state_bytes(1, n_robots)
+    return result_row(f"memory/N{n_robots}", "engine state bytes per robot (one swarm)",
+                      path="memory", B=1, N=n_robots, rate=one / n_robots, unit="bytes/robot",
+                      wall_s=0.0, cpu_s=0.0, per_robot_bytes=per_robot,
+                      fixed_bytes=one - per_robot * n_robots,
+                      inbox_capacity=WorldConfig.at_density(n_robots).resolved_inbox_capacity,
+                      largest_arrays={k: v for k, v in sorted(parts.items(), key=lambda kv: -kv[1])[:4]})
+
+
+def fits(n_envs: int, n_robots: int, bytes_per_robot: float,
+         budget: int = MEMORY_BUDGET_BYTES) -> bool:
+    """Whether B x N robots' state stays within ``budget`` bytes."""
+    return n_envs * n_robots * bytes_per_robot <= budget
+
+
+def measure_cost_vs_n(robot_counts: tuple[int, ...] = SCALING_N, batch_sizes: tuple[int, ...] = SCALING_B,
+                      *, seconds: float = 1.5, progress: Callable[[str], None] | None = None,
+                      budget: int = MEMORY_BUDGET_BYTES) -> list[dict[str, Any]]:
+    """Fused-path static-policy cost per robot-tick for every (B, N) whose state fits ``budget``
+    (cells that do not fit are skipped); each row gets ``cost_vs_n20``, its ns per robot-tick
+    over that of the smallest N measured at the same B."""
+    per_robot = measure_memory(max(2, min(robot_counts)) * 10)["rate"] * 1.2  # small-N slack
+    out = []
+    for B in batch_sizes:
+        base = None
+        for N in robot_counts:
+            if not fits(B, N, per_robot, budget):
+                continue
+            if progress:
+                progress(f"scaling B={B} N={N}")
+            row = measure_engine(B, N, path="fused", algorithm="static", seconds=seconds,
+                                 min_ticks=3, duration_s=60.0)
+            row["name"] = f"scaling/B{B}/N{N}"
+            base = row["ns_per_robot_tick"] if base is None else base
+            row["cost_vs_n20"] = row["ns_per_robot_tick"] / base
+            out.append(row)
+    return out
+
+
+def measure_real_time(n_robots: int = REAL_TIME_N, algorithm: str = "biobjective_ee", *,
+                      seconds: float = 3.0, min_ticks: int = 5) -> dict[str, Any]:
+    """One swarm of N robots on the fused path: simulated seconds per wall second (``rate``,
+    unit ``x real time``), plus its robot-ticks/s and ns per robot-tick."""
+    row = measure_engine(1, n_robots, path="fused", algorithm=algorithm, seconds=seconds,
+                         min_ticks=min_ticks)
+    dt = WorldConfig().dt_s
+    factor = row["ticks"] * dt / row["wall_s"] if row["wall_s"] > 0 else math.inf
+    target = TARGET_REAL_TIME_100K if n_robots == REAL_TIME_N else None
+    return result_row(f"real_time/{algorithm}/N{n_robots}",
+                      f"one swarm of {n_robots:,} robots, {algorithm}: simulated s per wall s",
+                      path="fused", B=1, N=n_robots, rate=factor, unit="x real time",
+                      wall_s=row["wall_s"], cpu_s=row["cpu_s"], target=target, ticks=row["ticks"],
+                      robot_ticks_per_s=row["rate"], ns_per_robot_tick=row["ns_per_robot_tick"],
+                      state_gb=row["state_gb"], first_call_s=row["first_call_s"], threads=row["threads"])
+
+
+def run_scaling(*, quick: bool = False, seconds: float | None = None,
+                progress: Callable[[str], None] | None = None) -> list[dict[str, Any]]:
+    """Every scaling row of ``swarm-ta bench``. Full: cost per robot-tick at B in {1, 1024} x
+    N in {20, ..., 100,000} (what fits in 3 GiB), memory per robot at N = 100,000, one swarm
+    of 100,000 robots against real time (static and bi-objective EE), and N = 1,000,000.
+    ``quick``: N up to 2,000, memory and real time at N = 2,000, no million."""
+    secs = (0.1 if quick else 1.5) if seconds is None else seconds
+    note = progress or (lambda _m: None)
+    rows = measure_cost_vs_n(QUICK_SCALING_N if quick else SCALING_N, (1, 64) if quick else SCALING_B,
+                             seconds=secs, progress=note)
+    big = QUICK_SCALING_N[-1] if quick else REAL_TIME_N
+    note(f"memory N={big}")
+    rows.append(measure_memory(big))
+    for alg in ("static", "biobjective_ee"):
+        note(f"real time {alg} N={big}")
+        rows.append(measure_real_time(big, alg, seconds=2 * secs))
+    if not quick:
+        note("N = 1,000,000")
+        rows.append(measure_real_time(MILLION, "biobjective_ee", seconds=secs, min_ticks=3))
+    return rows
