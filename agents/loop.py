@@ -82,7 +82,8 @@ class EpisodeResults:
     config: the run settings (world fields, scenario, noise_std, w, algorithm and its params);
     metrics: name -> float64[n_runs] (SPEC section 5 metrics and diagnostics);
     series: float64[n_runs, 4, T] of F, L, G, xbar per tick (when recorded);
-    genomes: float64[n_runs, T, N] trajectories (when recorded).
+    genomes: float64[n_runs, T, N] trajectories (when recorded);
+    final_genomes: float64[n_runs, N], every genome at the end of each run (when asked for).
     """
 
     config: dict[str, Any]
@@ -91,6 +92,7 @@ class EpisodeResults:
     series: np.ndarray | None = None
     genomes: np.ndarray | None = None
     times_s: np.ndarray = field(default_factory=lambda: np.zeros(0))
+    final_genomes: np.ndarray | None = None
 
     def rows(self) -> list[dict[str, Any]]:
         """One dict per run: seed, every metric, every config field."""
@@ -129,7 +131,7 @@ def run_episodes(algorithm: str | Policy, scenario: str | Scenario = "scenario1"
                  seed_offset: int = 0, policy_kwargs: dict[str, Any] | None = None,
                  path: str = "auto", batch_size: int = 512, record_series: bool = False,
                  record_genomes: bool = False, optimality_gap: bool = True,
-                 progress: bool = False) -> EpisodeResults:
+                 progress: bool = False, final_genomes: bool = False) -> EpisodeResults:
     """Run ``algorithm`` on ``scenario`` at weight ``w`` for each seed and collect metrics.
 
     Args:
@@ -143,6 +145,7 @@ def run_episodes(algorithm: str | Policy, scenario: str | Scenario = "scenario1"
         record_series / record_genomes: keep F, L, G, xbar and every genome per tick.
         optimality_gap: add F*(w) - peak_total using the cached exact Pareto front.
         progress: show a tqdm bar over batches.
+        final_genomes: keep every robot's final genome (B x N floats, unlike record_genomes).
     """
     check_choice("path", path, PATHS)
     check_range("batch_size", batch_size, 1, integer=True)
@@ -159,6 +162,7 @@ def run_episodes(algorithm: str | Policy, scenario: str | Scenario = "scenario1"
     if path == "pettingzoo":
         chunks = [[s] for s in seed_list]
     parts: list[tuple[dict[str, np.ndarray], np.ndarray | None, np.ndarray | None]] = []
+    finals: list[np.ndarray] = []
     engine: SwarmEngine | None = None
     iterator: Iterable[list[int]] = chunks
     if progress:
@@ -181,6 +185,8 @@ def run_episodes(algorithm: str | Policy, scenario: str | Scenario = "scenario1"
         parts.append((engine.episode_metrics(),
                       engine.state.series.copy() if record_series else None,
                       engine.state.traj.copy() if record_genomes else None))
+        if final_genomes:
+            finals.append(np.array(engine.genomes, dtype=np.float64))
     assert engine is not None
     metrics = {k: np.concatenate([p[0][k] for p in parts]) for k in parts[0][0]}
     if optimality_gap:
@@ -191,7 +197,8 @@ def run_episodes(algorithm: str | Policy, scenario: str | Scenario = "scenario1"
         config=config, seeds=seed_list, metrics=metrics,
         series=np.concatenate([p[1] for p in parts]) if record_series else None,
         genomes=np.concatenate([p[2] for p in parts]) if record_genomes else None,
-        times_s=np.arange(world.n_ticks + 1) * world.dt_s)
+        times_s=np.arange(world.n_ticks + 1) * world.dt_s,
+        final_genomes=np.concatenate(finals) if final_genomes else None)
 
 
 def _add_optimality_gap(metrics: dict[str, np.ndarray], scen: Scenario, w: float, n: int) -> None:

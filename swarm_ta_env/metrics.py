@@ -51,3 +51,41 @@ def episode_metrics(metrics: np.ndarray, series_f: np.ndarray, genomes: np.ndarr
         "loop_rate_hz": metrics[:, L.MT_LOOPS] / (n_robots * ticks * dt),
         "messages_dropped": metrics[:, L.MT_OVERFLOW].copy(),
     }
+
+
+# a swarm "splits into two groups" when its best two-group split explains >= 80% of the
+# genome variance (a uniform spread explains 75%, a normal one 64%: neither counts), the
+# smaller group holds >= 10% of the robots and the group means are >= 0.1 apart (genome units)
+TWO_GROUPS_EXPLAINED = 0.8
+TWO_GROUPS_MIN_SHARE = 0.1
+TWO_GROUPS_MIN_SEPARATION = 0.1
+
+
+def two_groups(genomes: np.ndarray, explained: float = TWO_GROUPS_EXPLAINED,
+               min_share: float = TWO_GROUPS_MIN_SHARE,
+               min_separation: float = TWO_GROUPS_MIN_SEPARATION) -> np.ndarray:
+    """bool[B]: whether each row of ``genomes`` (float[B, N], N >= 2) splits into two groups.
+
+    The best split of the sorted genomes into a low and a high group (the 1-D 2-means optimum,
+    found exactly from prefix sums in O(N log N)) maximises the between-group variance
+    s (1 - s) (m_hi - m_lo)^2 (s = share of the low group); a row counts when that over the
+    total variance is >= ``explained``, min(s, 1 - s) >= ``min_share`` and
+    m_hi - m_lo >= ``min_separation``.
+    """
+    x = np.sort(np.atleast_2d(np.asarray(genomes, dtype=np.float64)), axis=1)
+    n = x.shape[1]
+    if n < 2:
+        return np.zeros(x.shape[0], dtype=np.bool_)
+    k = np.arange(1, n)                          # robots in the low group
+    prefix = np.cumsum(x, axis=1)[:, :-1]
+    m_lo = prefix / k
+    m_hi = (x.sum(axis=1, keepdims=True) - prefix) / (n - k)
+    share = k / n
+    between = share * (1 - share) * (m_hi - m_lo) ** 2
+    best = np.argmax(between, axis=1)
+    rows = np.arange(x.shape[0])
+    var = x.var(axis=1)
+    ratio = np.divide(between[rows, best], var, out=np.zeros_like(var), where=var > 0)
+    s = share[best]
+    return ((ratio >= explained) & (np.minimum(s, 1 - s) >= min_share)
+            & (m_hi[rows, best] - m_lo[rows, best] >= min_separation))

@@ -36,6 +36,8 @@ grid's ``scenario`` / ``algorithm`` is optional; defaults shown)::
 
     [record]
     genome_runs = 0                     # runs per cell whose x_n(t) are kept (Fig. 8/9)
+    two_groups = false                  # add a 0/1 column: final genomes split in two groups
+                                        # (swarm_ta_env.metrics.two_groups)
 
     [figures]                           # output file stem = figure kind (figure_kinds.FIGURE_KINDS)
     fig2_peak_scatter = "peak_scatter"
@@ -150,6 +152,7 @@ class ExperimentDefinition:
     world: tuple[tuple[str, Any], ...] = ()
     policy: tuple[tuple[str, Any], ...] = ()
     genome_runs: int = 0
+    two_groups: bool = False
     title: str = ""
     paper: str = ""
     figures: tuple[tuple[str, str], ...] = ()
@@ -227,6 +230,8 @@ class ExperimentDefinition:
         d = {k: v for k, v in asdict(self).items() if k not in ("title", "paper", "figures", "quick")}
         if self.n_robots == (None,):  # no swarm-size axis: the key (hash) of older definitions
             del d["n_robots"]
+        if not self.two_groups:
+            del d["two_groups"]
         d["schema_version"] = SCHEMA_VERSION
         return json.loads(json.dumps(d))
 
@@ -294,7 +299,8 @@ def parse_definition(data: dict[str, Any], source: str = "definition") -> Experi
         kw[k] = tuple(_as_list(v, f"grid.{k}", source))
     kw["world"] = tuple(sorted(dict(data.get("world", {})).items()))
     kw["policy"] = tuple(sorted(dict(data.get("policy", {})).items()))
-    kw["genome_runs"] = dict(data.get("record", {})).get("genome_runs", 0)
+    record = dict(data.get("record", {}))
+    kw["genome_runs"], kw["two_groups"] = record.get("genome_runs", 0), record.get("two_groups", False)
     kw["figures"] = tuple((str(k), str(v)) for k, v in dict(data.get("figures", {})).items())
     try:
         kw["quick"] = QuickSettings(**dict(data.get("quick", {})))
@@ -316,6 +322,8 @@ def _validate(d: ExperimentDefinition) -> None:
     check_range("seed_offset", d.seed_offset, 0, integer=True)
     check_range("duration_s", d.duration_s, 0, lo_open=True)
     check_range("record.genome_runs", d.genome_runs, 0, d.seeds, integer=True)
+    if not isinstance(d.two_groups, bool):
+        raise ValueError(f"record.two_groups must be true or false, got {d.two_groups!r}")
     known_scen = scenario_names()
     for s in d.scenario:
         if s not in known_scen:

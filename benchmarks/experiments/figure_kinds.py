@@ -44,6 +44,9 @@ FIGURE_KINDS: dict[str, FigureKind] = {
                              "mean total fitness per second vs w, a panel per scenario"),
     "genomes": FigureKind("fig_genomes", (), "Fig. 8",
                           "x_n(t) of every robot in one run, a panel per algorithm", data="genomes"),
+    "scaling": FigureKind("fig_scaling", ("n_robots",), "beyond the paper",
+                          "per robot vs N (log): optimality gap, convergence time, final genome "
+                          "std, share of runs split in two groups; a line per algorithm"),
     "xbar": FigureKind("fig_xbar", (), "Fig. 9",
                        "xbar(t) of that run, and the mean over seeds with a 95% band", data="genomes"),
 }

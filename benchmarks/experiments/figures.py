@@ -314,3 +314,40 @@ def write_table1(df: pd.DataFrame, out_dir: str | Path) -> pd.DataFrame:
              + table1_markdown(t1, mm) for mm in sorted(t1["message_model"].unique())]
     (out_dir / "table1.md").write_text("\n\n".join(parts) + "\n")
     return t1
+
+
+SCALING_PANELS = (("gap_per_robot", "optimality gap per robot (F*/N - F(t*)/N)"),
+                  ("convergence_time", "convergence time (s)"),
+                  ("final_genome_std", "final genome std"),
+                  ("two_groups", "share of runs in two groups"))
+
+
+def fig_scaling(df: pd.DataFrame, path: str | Path | None = None) -> Figure:
+    """The ``scaling`` kind: four panels against N (log axis), a line per algorithm with 95% CI
+    bars; the gap per robot is ``optimality_gap / n_robots`` (F* from the exact front up to
+    ``EXACT_MAX_N`` robots, its large-N limit beyond: the dotted line)."""
+    from swarm_ta_env.pareto import EXACT_MAX_N
+
+    df = df.assign(gap_per_robot=df["optimality_gap"] / df["n_robots"]) if "optimality_gap" in df else df
+    panels = [(m, y) for m, y in SCALING_PANELS if m in df.columns]
+    s = summarize(df, [m for m, _ in panels], ["algorithm", "n_robots"])
+    fig, axes = _panels(len(panels), width=4.4, height=3.4)
+    for ax, (metric, ylabel) in zip(axes, panels, strict=True):
+        for alg in algorithm_order(s["algorithm"].unique()):
+            r = s[s["algorithm"] == alg].sort_values("n_robots")
+            colour, marker = style(alg)
+            mean = r[f"{metric}_mean"].to_numpy()
+            err = np.nan_to_num(np.vstack((mean - r[f"{metric}_lo"], r[f"{metric}_hi"] - mean)))
+            ax.errorbar(r["n_robots"], mean, yerr=err, color=colour, marker=marker, ms=4, lw=1,
+                        capsize=2, label=label(alg), gid=f"mean|{alg}")
+        ax.set_xscale("log")
+        ax.set_xlabel("robots N (arena side 2 sqrt(N/20) m)")
+        ax.set_ylabel(ylabel)
+        if metric == "gap_per_robot":
+            ax.axvline(EXACT_MAX_N, color="grey", ls=":", lw=1)
+            ax.text(EXACT_MAX_N, ax.get_ylim()[1], " F*: exact | limit", fontsize=6, va="top",
+                    color="grey")
+    axes[0].legend(fontsize=7)
+    title = ", ".join(f"{k} {df[k].iloc[0]}" for k in ("scenario", "w") if k in df.columns)
+    fig.suptitle(f"Scaling at the paper's density ({title})", fontsize=10)
+    return _finish(fig, path)

@@ -2,7 +2,8 @@
 embedded as base64 PNG), built from one list of blocks.
 
 Sections: overview; per experiment its settings and figures; Table 1 in full under every
-message model beside the paper's numbers; the optimality gap per algorithm and w range; and
+message model beside the paper's numbers; the optimality gap per algorithm and w range; the
+swarm-size scaling (:mod:`benchmarks.experiments.scaling_report`); and
 "Differences from the paper", whose statements are computed from the numbers
 (:mod:`benchmarks.experiments.claims`).
 """
@@ -19,6 +20,7 @@ import numpy as np
 import pandas as pd
 
 from benchmarks.experiments.definitions import EXPERIMENT_IDS, ExperimentDefinition
+from benchmarks.experiments.scaling_report import scaling_blocks
 from benchmarks.experiments.tables import (
     algorithm_order,
     gap_by_w_bin,
@@ -212,6 +214,7 @@ def build_report(root: Path) -> list[Block]:
     for res in sigma:
         blocks += _table1_blocks(res)
     blocks += _gap_blocks(results)
+    blocks += scaling_blocks(results)
     blocks += _learned_blocks(root)
     blocks += [Block("h2", "Differences from the paper"),
                Block("p", "Each statement is computed from the results above. SPEC section 8: where "

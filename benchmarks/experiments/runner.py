@@ -74,8 +74,13 @@ def run_cell(definition: ExperimentDefinition,
     keep = definition.genome_runs
     res = run_episodes(cell.algorithm, scen, cell.w, definition.seed_list, world,
                        policy_kwargs=definition.policy_kwargs(cell), optimality_gap=False,
-                       record_series=keep > 0, record_genomes=keep > 0)
+                       record_series=keep > 0, record_genomes=keep > 0,
+                       final_genomes=definition.two_groups)
     metrics = dict(res.metrics)
+    if definition.two_groups:
+        from swarm_ta_env.metrics import two_groups
+
+        metrics["two_groups"] = two_groups(res.final_genomes).astype(np.float64)
     metrics["optimality_gap"] = optimality_gap(scen, cell.w, metrics["peak_total"], world.n_robots)
     config = dict(res.config)
     policy_name = config.pop("algorithm", cell.algorithm)

@@ -33,7 +33,7 @@ SCALING_B = (1, 1024)
 REAL_TIME_N = 100_000
 MILLION = 1_000_000
 TARGET_REAL_TIME_100K = 2.0  # one swarm of 100,000 robots >= 2x real time (issue 12)
-MEMORY_BUDGET_BYTES = 3 * 2**30  # largest B x N state a scaling cell may allocate
+MEMORY_BUDGET_BYTES = 4 * 2**30  # largest B x N state a scaling cell may allocate
 
 
 def state_bytes(n_envs: int, n_robots: int, **world: Any) -> dict[str, int]:
@@ -110,7 +110,7 @@ def measure_real_time(n_robots: int = REAL_TIME_N, algorithm: str = "biobjective
 def run_scaling(*, quick: bool = False, seconds: float | None = None,
                 progress: Callable[[str], None] | None = None) -> list[dict[str, Any]]:
     """Every scaling row of ``swarm-ta bench``. Full: cost per robot-tick at B in {1, 1024} x
-    N in {20, ..., 100,000} (what fits in 3 GiB), memory per robot at N = 100,000, one swarm
+    N in {20, ..., 100,000} (what fits in 4 GiB), memory per robot at N = 100,000, one swarm
     of 100,000 robots against real time (static and bi-objective EE), and N = 1,000,000.
     ``quick``: N up to 2,000, memory and real time at N = 2,000, no million."""
     secs = (0.1 if quick else 1.5) if seconds is None else seconds

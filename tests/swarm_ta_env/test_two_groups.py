@@ -1,0 +1,44 @@
+"""metrics.two_groups: whether final genomes split into two groups (the scaling experiment)."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from swarm_ta_env.metrics import two_groups
+
+
+def _brute_best_split(x: np.ndarray) -> tuple[float, float, float]:
+    """(explained variance, smaller share, separation) of the best split, by trying every one."""
+    x = np.sort(x)
+    n = x.size
+    best = max(range(1, n), key=lambda k: (k / n) * (1 - k / n) * (x[k:].mean() - x[:k].mean()) ** 2)
+    between = (best / n) * (1 - best / n) * (x[best:].mean() - x[:best].mean()) ** 2
+    return between / x.var(), min(best, n - best) / n, x[best:].mean() - x[:best].mean()
+
+
+@pytest.mark.parametrize("seed", range(6))
+def test_matches_a_brute_force_split(seed):
+    rng = np.random.default_rng(seed)
+    rows = [rng.random(40), np.r_[rng.normal(0.3, 0.05, 15), rng.normal(0.9, 0.05, 25)],
+            rng.normal(0.5, 0.2, 40), np.r_[rng.normal(0.1, 0.01, 3), rng.normal(0.8, 0.01, 37)]]
+    got = two_groups(np.vstack(rows))
+    for row, g in zip(rows, got, strict=True):
+        ratio, share, sep = _brute_best_split(row)
+        assert g == (ratio >= 0.8 and share >= 0.1 and sep >= 0.1)
+
+
+def test_known_shapes():
+    rng = np.random.default_rng(7)
+    n = 5000
+    split = np.r_[rng.normal(0.3, 0.02, 1500), rng.normal(1.0, 0.02, 3500)]
+    # uniform explains 75% with its best split, a normal 2/pi = 64%: neither is two groups
+    assert two_groups(split[None])[0]
+    assert not two_groups(rng.random((5, n))).any()
+    assert not two_groups(rng.normal(0.5, 0.1, (5, n))).any()
+    # a consensus with a faint second cluster (5% of robots) is one group
+    assert not two_groups(np.r_[rng.normal(0.3, 0.01, 4750), rng.normal(0.9, 0.01, 250)][None])[0]
+    # two groups only 0.05 apart are too close to count
+    assert not two_groups(np.r_[np.full(10, 0.40), np.full(10, 0.45)][None])[0]
+    assert not two_groups(np.full((2, 30), 0.5)).any()  # no variance at all
+    assert two_groups(np.array([[0.0, 1.0]]))[0] and not two_groups(np.array([[0.3]]))[0]
