@@ -337,17 +337,23 @@ def fig_scaling(df: pd.DataFrame, path: str | Path | None = None) -> Figure:
             r = s[s["algorithm"] == alg].sort_values("n_robots")
             colour, marker = style(alg)
             mean = r[f"{metric}_mean"].to_numpy()
-            err = np.nan_to_num(np.vstack((mean - r[f"{metric}_lo"], r[f"{metric}_hi"] - mean)))
+            lo, hi = r[f"{metric}_lo"].to_numpy(), r[f"{metric}_hi"].to_numpy()
+            if metric == "two_groups":  # a share: its interval stays inside [0, 1]
+                lo, hi = np.clip(lo, 0, 1), np.clip(hi, 0, 1)
+            err = np.nan_to_num(np.vstack((mean - lo, hi - mean)))
             ax.errorbar(r["n_robots"], mean, yerr=err, color=colour, marker=marker, ms=4, lw=1,
                         capsize=2, label=label(alg), gid=f"mean|{alg}")
         ax.set_xscale("log")
         ax.set_xlabel("robots N (arena side 2 sqrt(N/20) m)")
         ax.set_ylabel(ylabel)
+        if metric == "two_groups":
+            ax.set_ylim(-0.05, 1.05)
         if metric == "gap_per_robot":
             ax.axvline(EXACT_MAX_N, color="grey", ls=":", lw=1)
             ax.text(EXACT_MAX_N, ax.get_ylim()[1], " F*: exact | limit", fontsize=6, va="top",
                     color="grey")
     axes[0].legend(fontsize=7)
-    title = ", ".join(f"{k} {df[k].iloc[0]}" for k in ("scenario", "w") if k in df.columns)
+    title = ", ".join([*([str(df["scenario"].iloc[0])] if "scenario" in df.columns else []),
+                       *([f"w = {df['w'].iloc[0]:g}"] if "w" in df.columns else [])])
     fig.suptitle(f"Scaling at the paper's density ({title})", fontsize=10)
     return _finish(fig, path)

@@ -80,5 +80,6 @@ def _limit_text(scenario: str, w: float) -> str:
     dp = "; ".join(f"N = {n}: {v:.5f} (limit - DP = {opt.per_robot - v:.2e})" for n, v in c["dp"].items())
     return (f"Large-N limit of F*({w:g})/N: phi = {opt.per_robot:.5f} (within {opt.error:.1e} of the "
             f"true limit), reached by {mix}. The exact DP's F*/N: {dp}. phi bounds F*/N from above at "
-            f"every N, so a gap per robot measured against it beyond N = {c['exact_max_n']} is at most "
-            f"that much larger than against the (unknown) exact front.")
+            f"every N (it is the optimum of an infinite swarm), so beyond N = {c['exact_max_n']} the gap "
+            f"per robot is measured against an upper bound of the exact front, which exceeds the DP "
+            f"by the amounts above where both run.")
