@@ -9,6 +9,7 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
+from benchmarks.experiments.report_blocks import Block
 from benchmarks.experiments.tables import algorithm_order, label, summarize
 
 SCALING_METRICS = ("gap_per_robot", "convergence_time", "final_genome_std", "two_groups")
@@ -42,8 +43,6 @@ def _ci(r: pd.Series, m: str, digits: int) -> str:
 
 def scaling_blocks(results: list[Any]) -> list[Any]:
     """The section's blocks (none when no experiment varies N)."""
-    from benchmarks.experiments.report import Block
-
     sized = [r for r in results if "n_robots" in r.df.columns and r.df["n_robots"].nunique() > 1]
     if not sized:
         return []
