@@ -27,6 +27,7 @@ from __future__ import annotations
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass
+from typing import NamedTuple
 
 import numpy as np
 from numba import njit, prange
@@ -35,6 +36,7 @@ from agents.base import LoopView, Policy
 from swarm_ta_env import layout as L
 from swarm_ta_env.config import check_choice, check_range
 from swarm_ta_env.rng import randint, seed_states, truncated_normal, uniform_open
+from swarm_ta_env.ticks import register_policy
 
 # codes of the decision rules in act_env
 STATIC, RANDOM, IRW, BASELINE_EE, AFFINITY_EE, BIOBJECTIVE_EE = 0, 1, 2, 3, 4, 5
@@ -94,7 +96,7 @@ OPTIONS: dict[str, tuple[str, ...]] = {
 }
 
 
-@njit(cache=True)
+@njit(cache=True, _nrt=False)
 def reset_policy_state(ps: np.ndarray) -> None:
     """x' = 0, Pi' = -inf, state = 0, Pi'_mean = -inf (Alg. 1 and 4 initialisations)."""
     for i in range(ps.shape[1]):
@@ -104,7 +106,7 @@ def reset_policy_state(ps: np.ndarray) -> None:
         ps[PS_PIMEAN_PRIME, i] = -math.inf
 
 
-@njit(cache=True)
+@njit(cache=True, _nrt=False)
 def _walk_centre(i: int, x: np.ndarray, pi: np.ndarray, ps: np.ndarray) -> float:
     """Alg. 1 lines 6-11 / Alg. 4 lines 12-17: keep the better of (x, x') as the centre of
     the next mutation (Pi >= Pi' stores x' = x, Pi' = Pi)."""
@@ -115,7 +117,7 @@ def _walk_centre(i: int, x: np.ndarray, pi: np.ndarray, ps: np.ndarray) -> float
     return ps[PS_XPRIME, i]
 
 
-@njit(cache=True)
+@njit(cache=True, _nrt=False)
 def act_env(prm: np.ndarray, fires: np.ndarray, x: np.ndarray, pi: np.ndarray, y: np.ndarray,
             rho: np.ndarray, inbox_n: np.ndarray, inbox: np.ndarray, ps: np.ndarray,
             rng: np.ndarray, out_x: np.ndarray, out_y: np.ndarray, out_rho: np.ndarray) -> None:
@@ -154,7 +156,7 @@ def act_env(prm: np.ndarray, fires: np.ndarray, x: np.ndarray, pi: np.ndarray, y
                              out_rho)
 
 
-@njit(cache=True)
+@njit(cache=True, _nrt=False)
 def _affinity(dist: int, scale: float, xn: float, xm: float) -> float:
     """The affinity factor of Alg. 3 line 7 under reading ``dist`` (see OPTIONS)."""
     if dist == 0:
@@ -164,7 +166,7 @@ def _affinity(dist: int, scale: float, xn: float, xm: float) -> float:
     return math.exp(-(xn + xm) / scale)
 
 
-@njit(cache=True)
+@njit(cache=True, _nrt=False)
 def _affinity_centre(prm, scale, i, x, pi, inbox, m, raw_best):
     """Alg. 3 lines 6-8: the genome robot ``i`` mutates around (its own if it copies nobody)."""
     dist = int(prm[PR_AFF_DIST])
@@ -183,7 +185,7 @@ def _affinity_centre(prm, scale, i, x, pi, inbox, m, raw_best):
     return inbox[i, best, L.M_X]
 
 
-@njit(cache=True)
+@njit(cache=True, _nrt=False)
 def _biobjective_env(prm, i, sigma, clip, x, pi, y, inbox_n, inbox, ps, rng, out_x, out_y, out_rho):
     """Algorithm 4 for firing robot ``i``."""
     yi = y[i]
@@ -259,10 +261,35 @@ def act_batch(prm, fires, x, pi, y, rho, inbox_n, inbox, ps, rng, out_x, out_y, 
                 out_x[b], out_y[b], out_rho[b])
 
 
-@njit(cache=True)
+@njit(cache=True, _nrt=False)
 def act_one(prm, fires, x, pi, y, rho, inbox_n, inbox, ps, rng, out_x, out_y, out_rho):
     act_env(prm, fires[0], x[0], pi[0], y[0], rho[0], inbox_n[0], inbox[0], ps[0], rng[0],
             out_x[0], out_y[0], out_rho[0])
+
+
+class RuleRecord(NamedTuple):
+    """A :class:`RuleBasedPolicy` as a compiled policy of :mod:`swarm_ta_env.ticks`: its
+    parameters prm[N_PR], state ps[B, N_PS, N] and streams rng[B, 4] (per environment:
+    ps[b], rng[b])."""
+
+    prm: np.ndarray
+    ps: np.ndarray
+    rng: np.ndarray
+
+
+@njit(cache=True, _nrt=False)
+def _rule_env(pol, b):
+    return RuleRecord(pol.prm, pol.ps[b], pol.rng[b])
+
+
+@njit(cache=True, _nrt=False)
+def _rule_act(pol, s, tick, out):
+    r = s.robots
+    act_env(pol.prm, s.fires, r.genome, r.pi, r.msg_y, r.msg_rho, s.inbox.count, s.inbox.msg,
+            pol.ps, pol.rng, out[0], out[1], out[2])
+
+
+register_policy(RuleRecord, _rule_env, _rule_act)
 
 
 @njit(cache=True, parallel=True)
@@ -335,6 +362,11 @@ class RuleBasedPolicy(Policy):
                     view.inbox_count, view.inbox_messages, self.state, self.rng, out_x, out_y,
                     out_rho)
         return out_x, out_y, out_rho
+
+    def compiled(self) -> RuleRecord:
+        """This policy as a compiled policy record for :meth:`swarm_ta_env.SwarmEngine.run`
+        (views of its arrays: running it advances this policy's state)."""
+        return RuleRecord(self.params, self.state, self.rng)
 
     def describe(self) -> dict[str, object]:
         """Parameters for results tables."""

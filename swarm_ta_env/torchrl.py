@@ -41,7 +41,6 @@ exactly as that PettingZoo env's unseeded ``reset()`` would; before any seed, OS
 
 from __future__ import annotations
 
-import inspect
 from typing import Any
 
 import numpy as np
@@ -153,35 +152,26 @@ class SwarmTorchRLEnv(EnvBase):
         if tensordict is not None and "_reset" in tensordict.keys():
             mask = tensordict.get("_reset").reshape(self.num_envs).cpu().numpy()
             if self._started and not mask.any():  # nothing to reset: the current frame
-                return self._output(reward=None, done=self.engine.done)
+                return self._output(reward=None, done=self.engine.dones)
             if not mask.all():
                 envs = np.flatnonzero(mask)
-                self._check_partial_reset(envs)
         todo = range(self.num_envs) if envs is None else envs.tolist()
         seeds = [self._seeds[b].next(self._pending[b]) for b in todo]
         for b in todo:
             self._pending[b] = None
+        e = self.engine
         if envs is None:
-            self.engine.reset(seeds)
+            e.reset(seeds)
             self.last_seeds = seeds
         else:
-            self._partial_reset(seeds, envs)
-        self._fires[:] = self.engine.begin_tick()
+            # the others keep running on their own clocks; a restarted env begins its tick 0
+            # inside the others' current tick (or here, if no tick is under way)
+            e.reset(seeds, envs=envs)
+            for b, s in zip(envs.tolist(), seeds, strict=True):
+                self.last_seeds[b] = s
+        self._fires[:] = e.state.fires if e.in_tick else e.begin_tick()
         self._started = True
-        return self._output(reward=None, done=False)
-
-    def _check_partial_reset(self, envs: np.ndarray) -> None:
-        if "envs" not in inspect.signature(self.engine.reset).parameters:
-            raise NotImplementedError(
-                f"partial reset of environments {envs.tolist()} out of {self.num_envs}: "
-                "SwarmEngine has no per-environment reset (reset(seeds, envs=...)) yet; every "
-                "episode has the same length, so a reset of all environments (an all-True "
-                "'_reset' mask, or none) is the supported case")
-
-    def _partial_reset(self, seeds: list[int], envs: np.ndarray) -> None:
-        self.engine.reset(seeds, envs=envs)  # pragma: no cover - wired when the engine has it
-        for b, s in zip(envs.tolist(), seeds, strict=True):
-            self.last_seeds[b] = s
+        return self._output(reward=None, done=e.dones)
 
     def _step(self, tensordict: TensorDictBase) -> TensorDictBase:
         if not self._started or self.engine.done:
@@ -202,9 +192,9 @@ class SwarmTorchRLEnv(EnvBase):
             fires = e.begin_tick()
             self._fires[:] = fires
             reward += np.where(fires, e.pi, 0.0)
-        return self._output(reward=reward, done=e.done)
+        return self._output(reward=reward, done=e.dones)
 
-    def _output(self, reward: np.ndarray | None, done: bool) -> TensorDictBase:
+    def _output(self, reward: np.ndarray | None, done: np.ndarray | bool) -> TensorDictBase:
         B, c = self.num_envs, self.contract
         obs = np.empty((B, self.world.n_robots, c.obs_size), dtype=self._np_dtype)
         E.encode_observations(self.engine, self._fires, c.n_slots, obs)
@@ -213,7 +203,7 @@ class SwarmTorchRLEnv(EnvBase):
         agents = {"observation": torch.from_numpy(obs)}
         if reward is not None:
             agents["reward"] = torch.from_numpy(reward.astype(self._np_dtype)[..., None])
-        flag = torch.full((B, 1), bool(done), dtype=torch.bool)
+        flag = torch.from_numpy(np.broadcast_to(np.asarray(done, dtype=np.bool_), (B,)).reshape(B, 1).copy())
         out = TensorDict(
             {self.group: TensorDict(agents, batch_size=(B, self.world.n_robots), device=self.device),
              "state": torch.from_numpy(state), "done": flag, "terminated": torch.zeros_like(flag),
