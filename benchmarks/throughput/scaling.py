@@ -84,6 +84,7 @@ def measure_cost_vs_n(robot_counts: tuple[int, ...] = SCALING_N, batch_sizes: tu
             row = measure_engine(B, N, path="fused", algorithm="static", seconds=seconds,
                                  min_ticks=3, duration_s=60.0)
             row["name"] = f"scaling/B{B}/N{N}"
+            row["what"] = f"large swarms: cost per robot-tick vs N, B = {B} (fused, static)"
             base = row["ns_per_robot_tick"] if base is None else base
             row["cost_vs_n20"] = row["ns_per_robot_tick"] / base
             out.append(row)
