@@ -1,10 +1,12 @@
 """Policies by name: every controller, made by :func:`make_policy`.
 
 ``make_policy("biobjective_ee", sigma_exp=0.05)``; ``make_policy("sb3:model.zip")`` loads a
-trained stable-baselines3 model (needs the ``rl`` extra); any other name is a user plug-in,
-``"package.module:factory"`` or a name registered in the ``swarm_ta.policies`` entry-point
-group (:mod:`agents.plugins`; loading one runs its code). The rule-based algorithms are listed
-once, in :data:`agents.rule_based.RULES`; ``POLICIES`` and ``PAPER_ALGORITHMS`` derive from it.
+trained stable-baselines3 model (needs the ``rl`` extra); ``make_policy("torchrl:model.pt")`` a
+MAPPO / IPPO model of :mod:`agents.learned.marl` (needs the ``marl`` extra); any other name is a
+user plug-in, ``"package.module:factory"`` or a name registered in the ``swarm_ta.policies``
+entry-point group (:mod:`agents.plugins`; loading one runs its code). The rule-based algorithms
+are listed once, in :data:`agents.rule_based.RULES`; ``POLICIES`` and ``PAPER_ALGORITHMS``
+derive from it.
 """
 
 from __future__ import annotations
@@ -19,7 +21,8 @@ from agents.rule_based import PAPER_ALGORITHMS, RULES, RuleBasedPolicy
 # every rule-based algorithm of agents.rule_based.RULES, by name
 POLICIES: dict[str, Callable[..., Policy]] = {name: partial(RuleBasedPolicy, name) for name in RULES}
 SB3_PREFIX = "sb3:"
-__all__ = ["PAPER_ALGORITHMS", "POLICIES", "SB3_PREFIX", "make_policy", "policy_names"]
+TORCHRL_PREFIX = "torchrl:"
+__all__ = ["PAPER_ALGORITHMS", "POLICIES", "SB3_PREFIX", "TORCHRL_PREFIX", "make_policy", "policy_names"]
 
 
 def policy_names() -> list[str]:
@@ -37,6 +40,10 @@ def make_policy(name: str | Policy, **kwargs: Any) -> Policy:
         from agents.learned.policy import load_sb3_policy  # optional extra
 
         return load_sb3_policy(name[len(SB3_PREFIX):], **kwargs)
+    if isinstance(name, str) and name.startswith(TORCHRL_PREFIX):
+        from agents.learned.marl.policy import load_torchrl_policy  # optional marl extra
+
+        return load_torchrl_policy(name[len(TORCHRL_PREFIX):], **kwargs)
     if name not in POLICIES:
         # plug-ins: imported here, not at module level (a plug-in may import this module)
         from agents.plugins import is_plugin_name, make_plugin_policy
@@ -44,5 +51,6 @@ def make_policy(name: str | Policy, **kwargs: Any) -> Policy:
         if isinstance(name, str) and is_plugin_name(name):
             return make_plugin_policy(name, **kwargs)
         raise ValueError(f"unknown algorithm {name!r}; known: {', '.join(POLICIES)}, sb3:MODEL.zip, "
-                         "package.module:factory, or a swarm_ta.policies entry-point name")
+                         "torchrl:MODEL.pt, package.module:factory, or a swarm_ta.policies "
+                         "entry-point name")
     return POLICIES[name](**kwargs)

@@ -78,7 +78,7 @@ def _model_path(models: Path, scenario: str | None, w: float | None) -> Path:
     return models / ("ppo_random_landscapes.zip" if scenario is None else f"ppo_{scenario}_w{w:g}.zip")
 
 
-def _ensure_model(models: Path, cfg: BenchmarkConfig, scenario: str | None, w: float | None,
+def ensure_model(models: Path, cfg: BenchmarkConfig, scenario: str | None, w: float | None,
                   retrain: bool, progress: bool) -> tuple[Path, dict[str, Any]]:
     from agents.learned.policy import read_metadata
     from agents.learned.train import train
@@ -112,10 +112,10 @@ def run_rl_vs_ee(out: str | Path, config: BenchmarkConfig | None = None, *, retr
     models.mkdir(parents=True, exist_ok=True)
     t0 = time.perf_counter()
     training: dict[str, dict[str, Any]] = {}
-    random_path, training["random landscapes"] = _ensure_model(models, cfg, None, None, retrain, progress)
+    random_path, training["random landscapes"] = ensure_model(models, cfg, None, None, retrain, progress)
     fixed_paths: dict[tuple[str, float], Path] = {}
     for scen, w in CELLS:
-        fixed_paths[(scen, w)], training[f"{scen} w={w:g}"] = _ensure_model(models, cfg, scen, w, retrain,
+        fixed_paths[(scen, w)], training[f"{scen} w={w:g}"] = ensure_model(models, cfg, scen, w, retrain,
                                                                             progress)
     world = WorldConfig(duration_s=cfg.duration_s)
     rows: list[dict[str, Any]] = []
