@@ -1,7 +1,7 @@
 """Experiments as data: a declarative grid of runs, loaded from TOML.
 
 An experiment is the Cartesian product of its grid axes (scenario x algorithm x w x sigma_exp
-x comm range x noise x message model); one point of the product is a *cell*, run for every
+x comm range x noise x message model x swarm size); one point of the product is a *cell*, run for every
 seed. The seven experiments of SPEC section 7 ship as ``defs/<id>.toml`` (with extras beyond
 the paper, e.g. ``sigma_sweep_clip``); copy one, edit it and pass the file to
 ``swarm-ta experiment FILE --out DIR``. Format (every key but ``id`` and the
@@ -24,15 +24,20 @@ grid's ``scenario`` / ``algorithm`` is optional; defaults shown)::
     comm_range_m = [0.5]
     noise_std = ["scenario"]            # numbers >= 0, or "scenario" = the scenario's own
     message_model = ["inbox"]           # "inbox" and/or "snapshot"
+    n_robots = [20, 1000]               # swarm sizes (absent: the world's n_robots, 20)
 
     [world]                             # any other swarm_ta_env.config.WorldConfig field
     dt_s = 0.01
+    arena_side_m = "auto"               # a side in m, or "auto": 2 sqrt(N / 20) m, the
+                                        # paper's density at every N (SPEC section 9)
 
     [policy]                            # extra options of the rule-based policies
     mutation = "truncated"
 
     [record]
     genome_runs = 0                     # runs per cell whose x_n(t) are kept (Fig. 8/9)
+    two_groups = false                  # a 0/1 column: final genomes split in two groups
+                                        # (swarm_ta_env.metrics.two_groups)
     derived = []                        # per-run measures (benchmarks.experiments.measures)
 
     [arms.NAME]                         # optional axis of named world / policy / landscape
@@ -78,7 +83,7 @@ from benchmarks.experiments.validation import (
     TABLE2,
     validate_definition,
 )
-from swarm_ta_env.config import WorldConfig, check_range
+from swarm_ta_env.config import WorldConfig, check_range, resolve_arena_side
 
 SCHEMA_VERSION = 1  # bump when the meaning of a results row changes
 _TOP_KEYS = {"id", "title", "paper", "reproduce", "seeds", "seed_offset", "duration_s", "grid", "world",
@@ -106,15 +111,18 @@ class Cell:
     comm_range_m: float
     noise_std: float | str
     message_model: str
+    n_robots: int | None = None
     arm: str = ""
 
     @property
     def cell_id(self) -> str:
         """Readable unique key, e.g.
         ``scenario1/baseline_ee/w=0.5/sigma=table2/comm=0.5/noise=scenario/inbox`` (then
-        ``/arm=NAME`` in a definition with arms)."""
+        ``/arm=NAME`` in a definition with arms; ``/N=1000`` before it with a ``grid.n_robots``
+        axis)."""
         return (f"{self.scenario}/{self.algorithm}/w={self.w:g}/sigma={_setting_text(self.sigma_exp)}/"
                 f"comm={self.comm_range_m:g}/noise={_setting_text(self.noise_std)}/{self.message_model}"
+                + ("" if self.n_robots is None else f"/N={self.n_robots}")
                 + (f"/arm={self.arm}" if self.arm else ""))
 
     @property
@@ -146,12 +154,14 @@ class ExperimentDefinition:
     comm_range_m: tuple[float, ...] = (0.5,)
     noise_std: tuple[float | str, ...] = (SCENARIO_NOISE,)
     message_model: tuple[str, ...] = ("inbox",)
+    n_robots: tuple[int | None, ...] = (None,)  # None: the world's n_robots
     seeds: int = 20
     seed_offset: int = 0
     duration_s: float = 60.0
     world: tuple[tuple[str, Any], ...] = ()
     policy: tuple[tuple[str, Any], ...] = ()
     genome_runs: int = 0
+    two_groups: bool = False
     title: str = ""
     paper: str = ""
     figures: tuple[tuple[str, str], ...] = ()
@@ -165,6 +175,7 @@ class ExperimentDefinition:
         validate_definition(self)
         for k in ("w", "comm_range_m"):
             object.__setattr__(self, k, tuple(float(v) for v in getattr(self, k)))
+        object.__setattr__(self, "n_robots", tuple(None if n is None else int(n) for n in self.n_robots))
         for k, keep in (("sigma_exp", TABLE2), ("noise_std", SCENARIO_NOISE)):
             object.__setattr__(self, k, tuple(v if v == keep else float(v) for v in getattr(self, k)))
         object.__setattr__(self, "duration_s", float(self.duration_s))
@@ -190,10 +201,22 @@ class ExperimentDefinition:
         return len(self.cells()) * self.seeds
 
     def world_config(self, cell: Cell) -> WorldConfig:
-        """The world of a cell (definition's world overrides, duration, range, messages)."""
-        return WorldConfig(**{**dict(self.world), **self.arm_table(cell.arm).get("world", {})},
+        """The world of a cell (definition's and arm's world overrides, swarm size, duration,
+        range, messages; ``arena_side_m = "auto"`` resolved for the cell's N)."""
+        return WorldConfig(**self.world_fields(cell.n_robots, self.arm_table(cell.arm).get("world", {})),
                            duration_s=self.duration_s, comm_range_m=cell.comm_range_m,
                            message_model=cell.message_model)
+
+    def world_fields(self, n_robots: int | None, overrides: dict[str, Any] | None = None) -> dict[str, Any]:
+        """The [world] table (with ``overrides``) for swarm size ``n_robots`` (None: the
+        table's), its ``arena_side_m = "auto"`` resolved to a side in m."""
+        world = {**dict(self.world), **(overrides or {})}
+        if n_robots is not None:
+            world["n_robots"] = n_robots
+        if "arena_side_m" in world:
+            world["arena_side_m"] = resolve_arena_side(
+                world["arena_side_m"], world.get("n_robots", WorldConfig.n_robots), "[world] arena_side_m")
+        return world
 
     def policy_kwargs(self, cell: Cell) -> dict[str, Any]:
         """Options passed to make_policy for a cell (none for learned policies)."""
@@ -224,9 +247,11 @@ class ExperimentDefinition:
         """Every field that changes the results table (what :meth:`hash` covers)."""
         d = {k: v for k, v in asdict(self).items() if k not in ("title", "paper", "figures", "quick")}
         d["schema_version"] = SCHEMA_VERSION
-        for k in ("arms", "derived"):  # absent when unused: older definitions keep their hash
-            if not d[k]:
+        for k in ("arms", "derived", "two_groups"):  # absent when unused: older definitions
+            if not d[k]:                             # keep their hash
                 del d[k]
+        if self.n_robots == (None,):  # no swarm-size axis
+            del d["n_robots"]
         return json.loads(json.dumps(d))
 
     def hash(self) -> str:
@@ -251,7 +276,8 @@ def from_dict(d: dict[str, Any]) -> ExperimentDefinition:
     """Rebuild a definition from :meth:`ExperimentDefinition.to_dict` output."""
     kw = dict(d)
     for k in (*GRID_KEYS,):
-        kw[k] = tuple(kw[k])
+        if k in kw:  # n_robots is absent from definitions written before it existed
+            kw[k] = tuple(kw[k])
     kw["world"] = tuple(tuple(p) for p in kw.get("world", ()))
     kw["policy"] = tuple(tuple(p) for p in kw.get("policy", ()))
     kw["figures"] = tuple(tuple(p) for p in kw.get("figures", ()))
@@ -294,7 +320,8 @@ def parse_definition(data: dict[str, Any], source: str = "definition") -> Experi
         kw[k] = tuple(_as_list(v, f"grid.{k}", source))
     kw["world"] = tuple(sorted(dict(data.get("world", {})).items()))
     kw["policy"] = tuple(sorted(dict(data.get("policy", {})).items()))
-    kw["genome_runs"] = dict(data.get("record", {})).get("genome_runs", 0)
+    record = dict(data.get("record", {}))
+    kw["genome_runs"], kw["two_groups"] = record.get("genome_runs", 0), record.get("two_groups", False)
     kw["arms"], kw["derived"] = parse_arms(data, source)
     kw["figures"] = tuple((str(k), str(v)) for k, v in dict(data.get("figures", {})).items())
     try:

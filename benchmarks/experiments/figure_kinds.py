@@ -11,7 +11,8 @@ from dataclasses import dataclass
 
 # the axes results are grouped by: a figure shows the axes its kind lists in ``inside`` and one
 # figure is drawn per combination of the other axes that vary in the results
-GROUP_AXES = ("scenario", "w", "sigma_exp_setting", "comm_range_m", "noise_std_setting", "message_model")
+GROUP_AXES = ("scenario", "w", "sigma_exp_setting", "comm_range_m", "noise_std_setting", "message_model",
+              "n_robots")
 
 
 @dataclass(frozen=True)
@@ -43,6 +44,9 @@ FIGURE_KINDS: dict[str, FigureKind] = {
                              "mean total fitness per second vs w, a panel per scenario"),
     "genomes": FigureKind("fig_genomes", (), "Fig. 8",
                           "x_n(t) of every robot in one run, a panel per algorithm", data="genomes"),
+    "scaling": FigureKind("fig_scaling", ("n_robots",), "beyond the paper",
+                          "per robot vs N (log): optimality gap, convergence time, final genome "
+                          "std, share of runs split in two groups; a line per algorithm"),
     "xbar": FigureKind("fig_xbar", (), "Fig. 9",
                        "xbar(t) of that run, and the mean over seeds with a 95% band", data="genomes"),
 }

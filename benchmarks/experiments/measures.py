@@ -205,7 +205,8 @@ def validate_arms(d: Any, id_re: re.Pattern[str], reserved: set[str]) -> None:
         if set(world) - allowed:
             raise ValueError(f"arms.{name}.world: unknown or reserved fields "
                              f"{sorted(set(world) - allowed)}; allowed: {sorted(allowed)}")
-        WorldConfig(**world, duration_s=d.duration_s)
+        for n in d.n_robots:  # "auto" arena sides resolved for each swarm size
+            WorldConfig(**d.world_fields(n, arm.get("world", {})), duration_s=d.duration_s)
         for alg in d.algorithm:
             if alg in POLICIES:
                 POLICIES[alg](**{**dict(d.policy), **arm.get("policy", {})})

@@ -77,8 +77,13 @@ def run_cell(definition: ExperimentDefinition,
     res = run_episodes(cell.algorithm, scen, cell.w, definition.seed_list, world,
                        policy_kwargs=definition.policy_kwargs(cell), optimality_gap=False,
                        record_series=keep > 0 or "convergence" in derived,
-                       record_genomes=keep > 0 or "groups" in derived)
+                       record_genomes=keep > 0 or "groups" in derived,
+                       final_genomes=definition.two_groups)
     metrics = {**res.metrics, **derived_measures(derived, res, world.dt_s, scen.f)}
+    if definition.two_groups:
+        from swarm_ta_env.metrics import two_groups
+
+        metrics["two_groups"] = two_groups(res.final_genomes).astype(np.float64)
     # against the cell's own landscape (an arm may replace it); best_total is memoised
     metrics["optimality_gap"] = optimality_gap(scen, cell.w, metrics["peak_total"], world.n_robots)
     config = dict(res.config)

@@ -19,7 +19,7 @@ TABLE2 = "table2"  # sigma_exp: the algorithm's Table-2 value
 SCENARIO_NOISE = "scenario"  # noise_std: the scenario's own
 ID_RE = re.compile(r"^[A-Za-z0-9_-]+$")
 GRID_KEYS = ("scenario", "algorithm", "w", "sigma_exp", "comm_range_m", "noise_std",
-             "message_model")
+             "message_model", "n_robots")
 WORLD_RESERVED = {"duration_s", "comm_range_m", "message_model"}  # set by the grid and duration_s
 
 
@@ -32,6 +32,8 @@ def validate_definition(d: Any) -> None:
     check_range("seed_offset", d.seed_offset, 0, integer=True)
     check_range("duration_s", d.duration_s, 0, lo_open=True)
     check_range("record.genome_runs", d.genome_runs, 0, d.seeds, integer=True)
+    if not isinstance(d.two_groups, bool):
+        raise ValueError(f"record.two_groups must be true or false, got {d.two_groups!r}")
     known_scen = scenario_names()
     for s in d.scenario:
         if s not in known_scen:
@@ -58,6 +60,11 @@ def validate_definition(d: Any) -> None:
     for m in d.message_model:
         if m not in MESSAGE_MODELS:
             raise ValueError(f"grid.message_model must be one of {MESSAGE_MODELS}, got {m!r}")
+    for n in d.n_robots:
+        if n is not None:
+            check_range("grid.n_robots", n, 1, integer=True)
+    if d.n_robots != (None,) and "n_robots" in dict(d.world):
+        raise ValueError("[world] n_robots and grid.n_robots both set the swarm size: keep one")
     for k in GRID_KEYS:
         vals = getattr(d, k)
         if len(set(vals)) != len(vals):
@@ -70,7 +77,8 @@ def validate_definition(d: Any) -> None:
     if set(world) - allowed:
         raise ValueError(f"[world]: unknown fields {sorted(set(world) - allowed)}; "
                          f"allowed: {sorted(allowed)}")
-    WorldConfig(**world, duration_s=d.duration_s)  # validates the values
+    for n in d.n_robots:  # validates the values ("auto" arena resolved for each size)
+        WorldConfig(**d.world_fields(n), duration_s=d.duration_s)
     validate_arms(d, ID_RE, WORLD_RESERVED)
     for name, kind in d.figures:
         if kind not in FIGURE_KINDS:
