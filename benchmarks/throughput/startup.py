@@ -1,7 +1,7 @@
 """Start-up: wall time of ``swarm-ta`` commands in fresh processes, and what loading the cached
 numba kernels costs.
 
-The commands run as ``python -m swarm_ta ...`` (what the ``swarm-ta`` script runs) with this
+The commands run as ``python -m swarm_ta_cli ...`` (what the ``swarm-ta`` script runs) with this
 process's environment; each figure is the median of ``repeats`` runs, since one start-up on a
 busy machine can take several times the usual.
 """
@@ -44,12 +44,12 @@ def _wall_of(args: list[str], timeout_s: float) -> tuple[float, float]:
 
 def measure_startup(repeats: int = 5, timeout_s: float = 120.0) -> list[dict[str, Any]]:
     """One row per :data:`STARTUP_COMMANDS` entry: the median wall time (s) of ``repeats``
-    fresh ``python -m swarm_ta`` processes, after one untimed run (which fills numba's cache
+    fresh ``python -m swarm_ta_cli`` processes, after one untimed run (which fills numba's cache
     if it is empty), against the issue's target."""
     check_range("repeats", repeats, 1, integer=True)
     rows = []
     for name, (argv, what, target) in STARTUP_COMMANDS.items():
-        args = [sys.executable, "-m", "swarm_ta", *argv]
+        args = [sys.executable, "-m", "swarm_ta_cli", *argv]
         _wall_of(args, timeout_s)
         times = [_wall_of(args, timeout_s) for _ in range(repeats)]
         walls = sorted(t[0] for t in times)

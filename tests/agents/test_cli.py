@@ -1,6 +1,6 @@
 """``swarm-ta run`` / ``swarm-ta animate`` (agents/cli.py) and the trajectory figure (agents/plots.py).
 
-Every command is called in-process through the real dispatcher ``swarm_ta.cli.main``; the
+Every command is called in-process through the real dispatcher ``swarm_ta_cli.cli.main``; the
 episodes are 1-2 s of simulated time so the whole file runs in seconds.
 """
 
@@ -19,7 +19,7 @@ import agents.plots as plots
 from agents.loop import run_episodes
 from agents.plots import plot_genome_trajectories
 from agents.registry import make_policy
-from swarm_ta.cli import main
+from swarm_ta_cli.cli import main
 from swarm_ta_env import layout as L
 from swarm_ta_env.config import WorldConfig
 from swarm_ta_env.metrics import METRIC_NAMES

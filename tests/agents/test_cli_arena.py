@@ -9,7 +9,7 @@ import math
 import pytest
 
 from benchmarks.experiments.definitions import from_dict, load_definition, parse_definition
-from swarm_ta.cli import main
+from swarm_ta_cli.cli import main
 from swarm_ta_env.config import density_side_m, resolve_arena_side
 
 CELL = ["--algorithm", "baseline_ee", "--scenario", "scenario2", "--w", "0.5", "--duration", "0.5",

@@ -18,7 +18,7 @@ from agents.loop import run_episodes
 from agents.plugins import ENTRY_POINT_GROUP, entry_point_specs, is_plugin_name, is_plugin_spec
 from agents.registry import make_policy
 from agents.rule_based import RuleBasedPolicy
-from swarm_ta.cli import main
+from swarm_ta_cli.cli import main
 from swarm_ta_env.config import WorldConfig
 
 pytestmark = pytest.mark.usefixtures("one_numba_thread")

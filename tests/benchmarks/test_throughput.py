@@ -13,7 +13,7 @@ import pytest
 
 from benchmarks import throughput as T
 from benchmarks.cli import JSON_KEYS, MEASUREMENT_KEYS, format_table
-from swarm_ta.cli import main
+from swarm_ta_cli.cli import main
 
 
 @pytest.mark.parametrize("path", T.PATHS)

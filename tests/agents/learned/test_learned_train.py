@@ -13,7 +13,7 @@ from stable_baselines3.common.vec_env import VecMonitor
 
 from agents.learned.train import build_model, learning_curve, train
 from agents.learned.vec_env import SwarmVecEnv
-from swarm_ta.cli import main
+from swarm_ta_cli.cli import main
 from swarm_ta_env import WorldConfig
 
 TINY_PPO = {"n_steps": 16, "batch_size": 64, "n_epochs": 2}

@@ -10,7 +10,7 @@ import pytest
 from benchmarks.experiments.definitions import load_definition
 from benchmarks.experiments.runner import run_experiment, run_in_memory
 from benchmarks.experiments.store import read_results
-from swarm_ta.cli import main
+from swarm_ta_cli.cli import main
 
 PLUGIN_DEF = """
 id = "plugin"

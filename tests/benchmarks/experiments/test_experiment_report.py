@@ -14,7 +14,7 @@ from benchmarks.experiments.definitions import load_definition
 from benchmarks.experiments.runner import run_experiment
 from benchmarks.experiments.store import read_results
 from benchmarks.experiments.tables import gap_by_w_bin, table1
-from swarm_ta.cli import main
+from swarm_ta_cli.cli import main
 
 SIGMA = """
 id = "sigma_sweep"

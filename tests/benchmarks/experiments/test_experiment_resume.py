@@ -35,7 +35,7 @@ sigma_exp = ["table2"]
 
 
 def _command(definition, out):
-    return [sys.executable, "-m", "swarm_ta", "experiment", str(definition), "--out", str(out),
+    return [sys.executable, "-m", "swarm_ta_cli", "experiment", str(definition), "--out", str(out),
             "--workers", "1", "--cells-per-task", "1", "--no-progress"]
 
 

@@ -12,7 +12,7 @@ from agents.loop import run_episodes
 from benchmarks.experiments.definitions import load_definition
 from benchmarks.experiments.runner import plan_tasks, run_experiment, run_in_memory
 from benchmarks.experiments.store import ResultsStore, canonical, read_genomes, read_results
-from swarm_ta.cli import main
+from swarm_ta_cli.cli import main
 
 
 def test_rows_are_run_episodes_rows(write_definition, tmp_path):

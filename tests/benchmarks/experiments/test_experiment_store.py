@@ -20,7 +20,7 @@ from benchmarks.experiments.store import (
     read_results,
     verify_folder,
 )
-from swarm_ta.cli import main
+from swarm_ta_cli.cli import main
 
 
 def _truncate(path: Path) -> None:

@@ -16,7 +16,7 @@ from scipy import stats
 from agents.loop import run_episodes
 from benchmarks.experiments import runner
 from benchmarks.leaderboard.cli import REFERENCE_ALGORITHMS, run_benchmark
-from swarm_ta.cli import main
+from swarm_ta_cli.cli import main
 from swarm_ta_env.config import WorldConfig
 from swarm_ta_env.pareto import best_total
 

@@ -1,4 +1,4 @@
-"""``swarm-ta pareto`` through swarm_ta.cli.main (swarm_ta_env/pareto/cli.py)."""
+"""``swarm-ta pareto`` through swarm_ta_cli.cli.main (swarm_ta_env/pareto/cli.py)."""
 
 from __future__ import annotations
 
@@ -9,7 +9,7 @@ from pathlib import Path
 
 import pytest
 
-from swarm_ta.cli import main
+from swarm_ta_cli.cli import main
 from swarm_ta_env.pareto import best_total
 
 FAST_NSGA = ["--pop", "20", "--gens", "10"]

@@ -2,5 +2,5 @@
 ``agents`` (the policies) and ``benchmarks`` (experiments, the paper reproduction, ``bench``).
 
 Nothing below imports this package; it names each subcommand's module in one table
-(:data:`swarm_ta.cli.COMMANDS`) and imports it only when that subcommand runs.
+(:data:`swarm_ta_cli.cli.COMMANDS`) and imports it only when that subcommand runs.
 """

@@ -1,4 +1,4 @@
-"""The ``swarm-ta`` dispatcher (swarm_ta/cli.py): lazy parsers and what they import."""
+"""The ``swarm-ta`` dispatcher (swarm_ta_cli/cli.py): lazy parsers and what they import."""
 
 from __future__ import annotations
 
@@ -10,7 +10,7 @@ import sys
 
 import pytest
 
-from swarm_ta.cli import COMMANDS, main
+from swarm_ta_cli.cli import COMMANDS, main
 
 HEAVY = ("numba", "torch", "pandas", "scipy", "matplotlib", "stable_baselines3")
 
@@ -24,7 +24,7 @@ def _modules_after(code: str) -> set[str]:
 
 def test_help_imports_no_heavy_package() -> None:
     """``swarm-ta --help``: neither numba nor torch (nor pandas, scipy, matplotlib)."""
-    loaded = _modules_after("import contextlib, io\nfrom swarm_ta.cli import main\n"
+    loaded = _modules_after("import contextlib, io\nfrom swarm_ta_cli.cli import main\n"
                             "with contextlib.redirect_stdout(io.StringIO()):\n    main([])\n"
                             "    with contextlib.suppress(SystemExit):\n        main(['--help'])")
     assert not loaded & set(HEAVY), loaded & set(HEAVY)
@@ -35,7 +35,7 @@ def test_run_parser_imports_no_torch_or_plotting() -> None:
     """Building ``swarm-ta run``'s own parser loads the rule-based registry but not the RL or
     plotting stacks (they load in the handler, when --trajectory or sb3: asks for them); scipy
     is not checked: numba itself imports scipy.linalg when it starts."""
-    loaded = _modules_after("from swarm_ta.cli import build_parser\nbuild_parser('run')")
+    loaded = _modules_after("from swarm_ta_cli.cli import build_parser\nbuild_parser('run')")
     assert "agents" in loaded
     assert not loaded & {"torch", "stable_baselines3", "matplotlib", "pandas"}
 

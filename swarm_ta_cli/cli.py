@@ -26,7 +26,7 @@ class Command(NamedTuple):
 
 
 COMMANDS: dict[str, Command] = {
-    "demo": Command("swarm_ta.demo:register",
+    "demo": Command("swarm_ta_cli.demo:register",
                     "run one episode of each paper algorithm and print its metrics"),
     "run": Command("agents.cli:register_run",
                    "run K seeded episodes of one algorithm and print mean and 95%% CI per metric"),
