@@ -182,12 +182,15 @@ def _add_optimality_gap(metrics: dict[str, np.ndarray], scen: Scenario, w: float
 def view_from_observations(obs: dict[str, np.ndarray], agents: Sequence[str]) -> LoopView:
     """A batch-of-one :class:`LoopView` rebuilt from PettingZoo observations alone
     (layout of :func:`swarm_ta_env.swarm_task_allocation_v0.decode_observation`)."""
+    from swarm_ta_env.envs.encoding import N_OWN, N_SLOT, OWN_FIELDS
+
     rows = np.stack([obs[a] for a in agents])
     n = len(agents)
-    inbox = rows[:, 6:].reshape(n, max(n - 1, 0), 5)[:, :, :4]
-    return LoopView(fires=(rows[:, 4] > 0.5)[None], genomes=rows[None, :, 0].copy(),
-                    pi=rows[None, :, 1].copy(), msg_y=rows[None, :, 2].copy(),
-                    msg_rho=rows[None, :, 3].copy(), inbox_count=rows[None, :, 5].astype(np.int32),
+    own = {name: rows[None, :, k].copy() for k, name in enumerate(OWN_FIELDS)}
+    slots = rows[:, N_OWN:].reshape(n, (rows.shape[1] - N_OWN) // N_SLOT, N_SLOT)
+    inbox = slots[:, :, :N_SLOT - 1]  # (x_m, Pi_m, y_m, rho_m); the last field is "valid"
+    return LoopView(fires=own["acting"] > 0.5, genomes=own["x"], pi=own["pi"], msg_y=own["y"],
+                    msg_rho=own["rho"], inbox_count=own["n_neighbours"].astype(np.int32),
                     inbox_messages=np.ascontiguousarray(inbox[None]))
 
 
