@@ -35,6 +35,7 @@ from typing import Any
 
 import numpy as np
 
+from agents.command import run_standalone
 from agents.loop import mean_ci, run_episodes
 from agents.registry import PAPER_ALGORITHMS
 from swarm_ta_env.config import WorldConfig, check_range
@@ -289,14 +290,7 @@ def register(sub: argparse._SubParsersAction) -> None:
 
 def main(argv: list[str] | None = None) -> int:
     """``python -m benchmarks.experiments.rl_vs_ee --out DIR [--quick] [--retrain] ...``"""
-    p = argparse.ArgumentParser(prog="python -m benchmarks.experiments.rl_vs_ee", description=__doc__,
-                                formatter_class=argparse.RawDescriptionHelpFormatter)
-    _add_arguments(p)
-    try:
-        return _run(p.parse_args(argv))
-    except ValueError as exc:
-        print(f"error: {exc}", file=sys.stderr)
-        return 2
+    return run_standalone("python -m benchmarks.experiments.rl_vs_ee", __doc__, _add_arguments, _run, argv)
 
 
 def _run(args: argparse.Namespace) -> int:

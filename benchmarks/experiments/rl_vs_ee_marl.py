@@ -33,6 +33,7 @@ from typing import Any
 
 import numpy as np
 
+from agents.command import run_standalone
 from agents.loop import run_episodes
 from agents.registry import PAPER_ALGORITHMS
 from benchmarks.experiments import rl_vs_ee_marl_report as R
@@ -237,14 +238,8 @@ def _run(args: argparse.Namespace) -> int:
 
 def main(argv: list[str] | None = None) -> int:
     """``python -m benchmarks.experiments.rl_vs_ee_marl --out DIR [--quick] ...``"""
-    p = argparse.ArgumentParser(prog="python -m benchmarks.experiments.rl_vs_ee_marl", description=__doc__,
-                                formatter_class=argparse.RawDescriptionHelpFormatter)
-    _add_arguments(p)
-    try:
-        return _run(p.parse_args(argv))
-    except ValueError as exc:
-        print(f"error: {exc}", file=sys.stderr)
-        return 2
+    return run_standalone("python -m benchmarks.experiments.rl_vs_ee_marl", __doc__, _add_arguments, _run,
+                          argv)
 
 
 if __name__ == "__main__":

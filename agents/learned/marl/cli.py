@@ -14,6 +14,7 @@ import argparse
 import json
 import sys
 
+from agents.command import run_standalone
 from agents.learned.landscapes import LANDSCAPE_FAMILIES
 from swarm_ta_env.config import WorldConfig, check_range
 from swarm_ta_env.scenarios import scenario_names
@@ -70,14 +71,7 @@ def _run(args: argparse.Namespace) -> int:
 
 def main(argv: list[str] | None = None) -> int:
     """``python -m agents.learned.marl.cli --out MODEL.pt [...]``; bad input: exit status 2."""
-    p = argparse.ArgumentParser(prog="python -m agents.learned.marl.cli", description=__doc__,
-                                formatter_class=argparse.RawDescriptionHelpFormatter)
-    _add_arguments(p)
-    try:
-        return _run(p.parse_args(argv))
-    except ValueError as exc:
-        print(f"error: {exc}", file=sys.stderr)
-        return 2
+    return run_standalone("python -m agents.learned.marl.cli", __doc__, _add_arguments, _run, argv)
 
 
 if __name__ == "__main__":
