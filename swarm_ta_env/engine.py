@@ -216,13 +216,10 @@ class SwarmEngine:
         if w.shape != (B,) or not np.all((w >= 0) & (w <= 1)):
             raise ValueError(f"w must be {B} numbers in [0, 1], got {w}")
         s = self.state
-        if s.ftab.shape != f_tables.shape:
-            s.ftab = f_tables.copy()
+        if s.ftab.shape != f_tables.shape or s.gtab.shape != g_tables.shape:  # new table sizes
+            s = self.state = s._replace(ftab=f_tables.copy(), gtab=g_tables.copy())
         else:
             s.ftab[:] = f_tables
-        if s.gtab.shape != g_tables.shape:
-            s.gtab = g_tables.copy()
-        else:
             s.gtab[:] = g_tables
         s.params[:, Params._fields.index("w")] = w
         self._args = s.arrays()

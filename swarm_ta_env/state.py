@@ -24,7 +24,6 @@ parent array where a view is expected, so tests call their ``py_func``.
 
 from __future__ import annotations
 
-from dataclasses import dataclass, fields
 from typing import NamedTuple
 
 import numpy as np
@@ -156,10 +155,10 @@ class BatchArrays(NamedTuple):
     gtab: np.ndarray  # float64[B, K, 3]
 
 
-@dataclass
-class EngineState:
-    """All arrays of a batch (B environments, N robots, C inbox slots, T = ticks + 1), in the
-    order of :class:`BatchArrays` (the kernels' names for them).
+class EngineState(BatchArrays):
+    """All arrays of a batch (B environments, N robots, C inbox slots, T = ticks + 1): the
+    :class:`BatchArrays` record itself (one list of names for Python and the kernels), with
+    its allocation.
 
     robots: float64[B, N_FIELDS, N], environment b's fields are the rows of robots[b]
     (:class:`Robots` names them; row order in :mod:`layout`);
@@ -172,25 +171,7 @@ class EngineState:
     tables; cell_start / cell_items / cell_of / buf: neighbour-grid scratch.
     """
 
-    robots: np.ndarray
-    fires: np.ndarray
-    rng: np.ndarray
-    cell_start: np.ndarray
-    cell_items: np.ndarray
-    cell_of: np.ndarray
-    inbox_n: np.ndarray
-    inbox_src: np.ndarray
-    inbox_msg: np.ndarray
-    last_bcast: np.ndarray
-    has_bcast: np.ndarray
-    buf: np.ndarray
-    metrics: np.ndarray
-    series: np.ndarray
-    traj: np.ndarray
-    ticks: np.ndarray
-    params: np.ndarray
-    ftab: np.ndarray
-    gtab: np.ndarray
+    __slots__ = ()
 
     @classmethod
     def allocate(cls, n_envs: int, world: WorldConfig, ncell: int, n_cols: int,
@@ -221,7 +202,7 @@ class EngineState:
 
     def arrays(self) -> tuple[np.ndarray, ...]:
         """The arrays in :class:`BatchArrays` order, as the kernels take them (``*arrays``)."""
-        return tuple(getattr(self, f.name) for f in fields(self))
+        return tuple(self)
 
 
 def params_row(p: Params) -> np.ndarray:

@@ -105,7 +105,7 @@ def _engine_loop(world: WorldConfig, B: int, algorithm: str, scenario: str, w: f
 
 
 def _state_bytes(engine: SwarmEngine) -> int:
-    return sum(a.nbytes for a in vars(engine.state).values() if isinstance(a, np.ndarray))
+    return sum(a.nbytes for a in engine.state._asdict().values() if isinstance(a, np.ndarray))
 
 
 def _fused_loop(world: WorldConfig, B: int, algorithm: str, scenario: str, w: float,

@@ -42,7 +42,7 @@ def state_bytes(n_envs: int, n_robots: int, **world: Any) -> dict[str, int]:
     from swarm_ta_env.engine import SwarmEngine
 
     engine = SwarmEngine(WorldConfig.at_density(int(n_robots), **world), "scenario1", 0.5, int(n_envs))
-    return {k: int(a.nbytes) for k, a in vars(engine.state).items() if isinstance(a, np.ndarray)}
+    return {k: int(a.nbytes) for k, a in engine.state._asdict().items() if isinstance(a, np.ndarray)}
 
 
 def measure_memory(n_robots: int = REAL_TIME_N) -> dict[str, Any]:

@@ -3,8 +3,6 @@ Python holds, in the same order, with the same values."""
 
 from __future__ import annotations
 
-from dataclasses import fields
-
 import numpy as np
 
 from swarm_ta_env import layout as L
@@ -13,7 +11,16 @@ from swarm_ta_env.state import N_PARAMS, BatchArrays, Params, params_of, params_
 
 
 def test_engine_state_lists_the_kernels_arrays_in_their_order() -> None:
-    assert tuple(f.name for f in fields(EngineState)) == BatchArrays._fields
+    from swarm_ta_env import WorldConfig
+
+    assert issubclass(EngineState, BatchArrays) and EngineState._fields == BatchArrays._fields
+    world = WorldConfig(n_robots=3)
+    st = EngineState.allocate(2, world, 4, 5, True, True, np.zeros(N_PARAMS), np.zeros((1, 3)),
+                              np.zeros((1, 3)))
+    arrays = st.arrays()
+    assert len(arrays) == len(BatchArrays._fields)
+    for name, a in zip(BatchArrays._fields, arrays, strict=True):
+        assert a is getattr(st, name) and a.shape[0] == 2  # every array has the batch axis first
 
 
 def test_params_row_round_trips_through_the_compiled_reader() -> None:
