@@ -88,6 +88,17 @@ def mean_ci(values: np.ndarray, level: float = 0.95) -> dict[str, float]:
     return {"mean": mean, "ci_low": mean - half, "ci_high": mean + half}
 
 
+def ci_columns(rows: Sequence[dict[str, Any]], metrics: Iterable[str]) -> dict[str, float]:
+    """``{m: mean, m_ci_low, m_ci_high}`` (:func:`mean_ci` over ``rows``) for every metric ``m``
+    of ``metrics`` that the rows carry."""
+    out: dict[str, float] = {}
+    for m in metrics:
+        if rows and m in rows[0]:
+            ci = mean_ci(np.array([r[m] for r in rows]))
+            out.update({m: ci["mean"], f"{m}_ci_low": ci["ci_low"], f"{m}_ci_high": ci["ci_high"]})
+    return out
+
+
 def _seed_list(seeds: int | Iterable[int], seed_offset: int) -> list[int]:
     if isinstance(seeds, (int, np.integer)):
         check_range("seeds", int(seeds), 1, integer=True)

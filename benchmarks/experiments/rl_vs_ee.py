@@ -36,7 +36,7 @@ from typing import Any
 import numpy as np
 
 from agents.command import run_standalone
-from agents.loop import mean_ci, run_episodes
+from agents.loop import ci_columns, run_episodes
 from agents.registry import PAPER_ALGORITHMS
 from swarm_ta_env.config import WorldConfig, check_range
 
@@ -151,10 +151,7 @@ def summarise(rows: list[dict[str, Any]]) -> list[dict[str, Any]]:
     for scen, w, algo, regime in keys:
         sel = [r for r in rows if (r["scenario"], r["w"], r["algorithm"]) == (scen, w, algo)]
         entry: dict[str, Any] = {"scenario": scen, "w": w, "algorithm": algo, "regime": regime}
-        for m in METRICS:
-            if m in sel[0]:
-                ci = mean_ci(np.array([r[m] for r in sel]))
-                entry.update({m: ci["mean"], f"{m}_ci_low": ci["ci_low"], f"{m}_ci_high": ci["ci_high"]})
+        entry.update(ci_columns(sel, METRICS))
         out.append(entry)
     return out
 

@@ -20,7 +20,7 @@ from typing import Any
 
 import numpy as np
 
-from agents.loop import mean_ci
+from agents.loop import ci_columns
 from swarm_ta_env.scenarios import make_scenario
 
 METRICS = ("peak_total", "mean_total", "optimality_gap", "final_genome_std")
@@ -70,10 +70,7 @@ def summarise(rows: list[dict[str, Any]]) -> list[dict[str, Any]]:
         sel = [r for r in rows if (r["scenario"], r["w"], r["algorithm"], r["regime"], r["mode"]) == key]
         entry: dict[str, Any] = dict(zip(("scenario", "w", "algorithm", "regime", "mode"), key, strict=True))
         entry["runs"] = len(sel)
-        for m in SUMMARY_METRICS:
-            if m in sel[0]:
-                ci = mean_ci(np.array([r[m] for r in sel]))
-                entry.update({m: ci["mean"], f"{m}_ci_low": ci["ci_low"], f"{m}_ci_high": ci["ci_high"]})
+        entry.update(ci_columns(sel, SUMMARY_METRICS))
         out.append(entry)
     return out
 
