@@ -17,6 +17,7 @@ from numba.core import types
 
 from swarm_ta_env import layout as L
 from swarm_ta_env.kernels import apply_env, begin_tick_env, broadcast_env, end_tick_env, record_env, start_env
+from swarm_ta_env.parallel import begin_tick_par, run_ticks_par
 from swarm_ta_env.state import BatchArrays, env_of, landscape_of, params_of
 from swarm_ta_env.ticks import policy_env, run_ticks
 
@@ -146,6 +147,36 @@ def run_batch(envs, pol, stop, out, *arrays):
     else:
         for a in prange(n):
             _run(arrays, envs[a], pol, stop, out)
+
+
+@njit(cache=True, _nrt=False)
+def _begin_par(arrays, b, compiled, n_threads):
+    st = BatchArrays(*arrays)
+    begin_tick_par(env_of(st, b), params_of(st.params[b]), landscape_of(st, b, compiled),
+                   st.ticks[b], n_threads)
+
+
+@njit(cache=True)
+def begin_tick_one_par(b, compiled, n_threads, *arrays):
+    """:func:`begin_tick_batch` for environment ``b`` alone, its robots split over
+    ``n_threads`` threads (:mod:`swarm_ta_env.parallel`; the same results)."""
+    _begin_par(arrays, b, compiled, n_threads)
+
+
+@njit(cache=True, _nrt=False)
+def _run_par(arrays, b, pol, stop, out, n_threads, cost):
+    st = BatchArrays(*arrays)
+    run_ticks_par(env_of(st, b), params_of(st.params[b]), landscape_of(st, b, True), st.ticks[b],
+                  stop, policy_env(pol, b), out[b], n_threads, cost)
+    st.ticks[b] = max(st.ticks[b], stop)
+
+
+@njit(cache=True)
+def run_one_par(b, pol, stop, out, n_threads, cost, *arrays):
+    """:func:`run_batch` for environment ``b`` alone, its robots split over ``n_threads``
+    threads (:mod:`swarm_ta_env.parallel`; the same results); ``cost``: the policy's
+    :func:`swarm_ta_env.ticks.decision_cost`."""
+    _run_par(arrays, b, pol, stop, out, n_threads, cost)
 
 
 class Launcher:

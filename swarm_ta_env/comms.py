@@ -104,7 +104,7 @@ def _snapshot_fill(s: EnvState, p: Params) -> int:
     for i in range(fires.shape[0]):
         if not fires[i]:
             continue
-        k = gather(px, py, p, g.start, g.items, i, p.comm_r, buf)
+        k = gather(px, py, g.x, g.y, p, g.start, g.items, i, p.comm_r, buf)
         m = 0
         for a in range(k):
             j = buf[a]
@@ -129,7 +129,7 @@ def measure_env(s: EnvState, p: Params, land: Landscape) -> None:
     px, py, cs, ci, buf, meas = r.pos_x, r.pos_y, g.start, g.items, g.buf, _measured(r)
     for i in range(fires.shape[0]):
         if fires[i]:
-            k = gather(px, py, p, cs, ci, i, p.comm_r, buf)
+            k = gather(px, py, g.x, g.y, p, cs, ci, i, p.comm_r, buf)
             _measure_one(meas, p, land, rng, buf, i, k, land.compiled)
 
 
@@ -142,7 +142,7 @@ def broadcast_env(s: EnvState, p: Params) -> int:
     dropped = 0
     for i in range(fires.shape[0]):
         if fires[i]:
-            k = 0 if snapshot else gather(px, py, p, cs, ci, i, p.comm_r, buf)
+            k = 0 if snapshot else gather(px, py, g.x, g.y, p, cs, ci, i, p.comm_r, buf)
             dropped += _broadcast_one(mfields, box, buf, i, k, not snapshot)
     if snapshot:
         dropped += _snapshot_fill(s, p)
@@ -161,7 +161,7 @@ def measure_broadcast_env(s: EnvState, p: Params, land: Landscape) -> int:
     dropped = 0
     for i in range(fires.shape[0]):
         if fires[i]:
-            k = gather(px, py, p, cs, ci, i, p.comm_r, buf)
+            k = gather(px, py, g.x, g.y, p, cs, ci, i, p.comm_r, buf)
             _measure_one(meas, p, land, rng, buf, i, k, True)
             dropped += _broadcast_one(mfields, box, buf, i, k, not snapshot)
     if snapshot:

@@ -21,6 +21,7 @@ from __future__ import annotations
 import math
 from typing import Any
 
+import numba
 import numpy as np
 
 from swarm_ta_env import batch_kernels as BK
@@ -30,6 +31,7 @@ from swarm_ta_env.metrics import episode_metrics
 from swarm_ta_env.rng import seed_states
 from swarm_ta_env.scenarios import GaussianMixture, Scenario, make_scenario
 from swarm_ta_env.state import EngineState, Params, params_row
+from swarm_ta_env.ticks import decision_cost
 
 _EMPTY_TABLE = np.zeros((1, 3), dtype=np.float64)
 
@@ -49,6 +51,9 @@ def build_params(world: WorldConfig, scenario: Scenario, w: float) -> np.ndarray
         init_lo=world.init_genome_low, init_hi=world.init_genome_high))
 
 
+INTRA_ENV_MIN_ROBOTS = 2000  # see SwarmEngine's intra_env_min_robots
+
+
 class SwarmEngine:
     """B independent swarms stepped in lockstep by the compiled kernels.
 
@@ -59,19 +64,27 @@ class SwarmEngine:
         n_envs: batch size B (>= 1).
         record_series: keep L(t), G(t), xbar(t) as well as F(t) for every tick.
         record_genomes: keep every genome at every tick (``traj``, for Fig. 8-style plots).
+        intra_env_min_robots: a batch of ONE environment with at least this many robots
+            splits its robots over numba's threads (:mod:`swarm_ta_env.parallel`) when more
+            than one thread is set. Results are bit-identical either way; this only chooses
+            the faster path (below about 2,000 robots the thread launches cost more than they
+            save; measured in ``benchmarks/throughput``).
     """
 
     def __init__(self, world: WorldConfig | None = None, scenario: str | Scenario = "scenario1",
                  w: float = 0.5, n_envs: int = 1, *, record_series: bool = False,
-                 record_genomes: bool = False) -> None:
+                 record_genomes: bool = False,
+                 intra_env_min_robots: int = INTRA_ENV_MIN_ROBOTS) -> None:
         self.world = world if world is not None else WorldConfig()
         if not isinstance(self.world, WorldConfig):
             raise ValueError(f"world must be a WorldConfig, got {type(self.world).__name__}")
         self.scenario = make_scenario(scenario)
         check_range("w", w, 0, 1)
         check_range("n_envs", n_envs, 1, integer=True)
+        check_range("intra_env_min_robots", intra_env_min_robots, 0, integer=True)
         self.w = float(w)
         self.n_envs = int(n_envs)
+        self.intra_env_min_robots = int(intra_env_min_robots)
         self.n_robots = self.world.n_robots
         self.n_ticks = self.world.n_ticks
         self.compiled = self.scenario.compiled
@@ -153,7 +166,10 @@ class SwarmEngine:
             s.fires[~running] = False
             idx = np.flatnonzero(running)
         self._tick_envs = idx
-        self._begin_k(idx, self.compiled, arrays=self._args)
+        if self.intra_env:
+            BK.begin_tick_one_par(0, self.compiled, numba.get_num_threads(), *self._args)
+        else:
+            self._begin_k(idx, self.compiled, arrays=self._args)
         if not self.compiled:
             self._measure_in_python()
             BK.broadcast_batch(idx, *self._args)
@@ -197,7 +213,11 @@ class SwarmEngine:
         if self._in_tick or not self._ready or not low <= stop <= self.n_ticks:
             raise RuntimeError(f"cannot run from tick {self.tick} to {stop} (in a tick, not reset, "
                                f"or past the episode's {self.n_ticks} ticks)")
-        BK.run_batch(self._all, policy, stop, self._out, *self._args)
+        if self.intra_env:
+            BK.run_one_par(0, policy, stop, self._out, numba.get_num_threads(),
+                           decision_cost(policy), *self._args)
+        else:
+            BK.run_batch(self._all, policy, stop, self._out, *self._args)
         self._tick = max(self._tick, stop)
 
     def set_landscapes(self, f_tables: np.ndarray, g_tables: np.ndarray, w: np.ndarray) -> None:
@@ -246,6 +266,13 @@ class SwarmEngine:
 
     def _g(self, x: np.ndarray) -> np.ndarray:
         return np.asarray(self.scenario.g(np.asarray(x, dtype=np.float64)), dtype=np.float64)
+
+    @property
+    def intra_env(self) -> bool:
+        """Whether a tick splits one environment's robots over the threads (a batch of one,
+        at least ``intra_env_min_robots`` robots, more than one numba thread)."""
+        return (self.n_envs == 1 and self.n_robots >= self.intra_env_min_robots
+                and numba.get_num_threads() > 1)
 
     @property
     def ticks(self) -> np.ndarray:

@@ -92,14 +92,15 @@ def start_env(s: EnvState, p: Params, land: Landscape) -> None:
 
 
 @njit(cache=True, _nrt=False)
-def obstacle_ahead(px_all: np.ndarray, py_all: np.ndarray, safe_until: np.ndarray, p: Params,
-                   cell_start: np.ndarray, cell_items: np.ndarray, i: int, hx: float, hy: float,
-                   tick: int) -> bool:
+def obstacle_ahead(px_all: np.ndarray, py_all: np.ndarray, cell_x: np.ndarray, cell_y: np.ndarray,
+                   safe_until: np.ndarray, p: Params, cell_start: np.ndarray,
+                   cell_items: np.ndarray, i: int, hx: float, hy: float, tick: int) -> bool:
     """True if the point sense_range ahead (unit heading (hx, hy)) lies outside the arena, or
     another robot's centre is within sense_range (and not at distance 0) and within the
     sensing half-angle.
 
-    Arrays are one environment's robot positions and safe_until and its grid (plain arrays:
+    Arrays are one environment's robot positions, its grid's positions in cell order,
+    safe_until and its grid (plain arrays:
     this runs per robot and tick, and a call that passes whole records costs more than the
     scan). The neighbour scan is skipped while ``tick < safe_until[i]``: each scan records the
     nearest distance d of any robot in the 3 x 3 cell block (capped at the cell width, beyond
@@ -124,67 +125,100 @@ def obstacle_ahead(px_all: np.ndarray, py_all: np.ndarray, safe_until: np.ndarra
     cosa = p.sense_cos
     dmin2 = cw * cw
     hit = False
-    for gx in range(max(cx - 1, 0), min(cx + 2, ncx)):
-        for gy in range(max(cy - 1, 0), min(cy + 2, ncx)):
-            c = gx * ncx + gy
-            for t in range(cell_start[c], cell_start[c + 1]):
-                j = cell_items[t]
-                if j == i:
-                    continue
-                dx = px_all[j] - xi
-                dy = py_all[j] - yi
-                d2 = dx * dx + dy * dy
-                if d2 < dmin2:
-                    dmin2 = d2
-                if d2 > 0.0 and d2 <= r2 and dx * hx + dy * hy >= cosa * math.sqrt(d2):
-                    hit = True
+    y0 = max(cy - 1, 0)
+    y1 = min(cy + 2, ncx)
+    for gx in range(max(cx - 1, 0), min(cx + 2, ncx)):  # a column's three cells: one run
+        for t in range(cell_start[gx * ncx + y0], cell_start[gx * ncx + y1]):
+            if cell_items[t] == i:
+                continue
+            dx = cell_x[t] - xi
+            dy = cell_y[t] - yi
+            d2 = dx * dx + dy * dy
+            if d2 < dmin2:
+                dmin2 = d2
+            if d2 > 0.0 and d2 <= r2 and dx * hx + dy * hy >= cosa * math.sqrt(d2):
+                hit = True
     safe_until[i] = tick + (math.sqrt(dmin2) - rs - 1e-9) / (2.0 * p.speed * p.dt)
     return hit
 
 
+# what a robot's motion step leaves to draw (see :func:`motion_step`)
+NO_DRAW = 0
+START_TURN = 1  # FORWARD -> TURN: turning direction, then the turn's duration
+END_TURN = 2  # TURN ended with nothing ahead -> FORWARD: an Exp FORWARD timer
+TURN_AGAIN = 3  # TURN ended with an obstacle ahead: a fresh turn duration
+
+
+@njit(cache=True, inline="always", _nrt=False)
+def motion_step(r: tuple, p: Params, g: tuple, i: int, tick: int) -> int:
+    """Step 1 for robot i without its random draws: the obstacle flag from the start-of-tick
+    positions (robot i's own, not yet moved, and the others' as the grid holds them), then a
+    FORWARD move or a turn's rotation; returns what is left to draw (``NO_DRAW`` ...).
+    Robot i writes only its own fields, so robots may run in any order or in parallel.
+    ``r``, ``g``: the arrays of :func:`motion_arrays`."""
+    motion, timer, ahead, heading, turn_dir, px, py, hc, hs, safe = r
+    cs, ci, gx, gy = g
+    dt = p.dt
+    if motion[i] == L.FORWARD:
+        hit = obstacle_ahead(px, py, gx, gy, safe, p, cs, ci, i, hc[i], hs[i], tick)
+        ahead[i] = 1.0 if hit else 0.0
+        if hit or timer[i] <= 0.0:
+            return START_TURN
+        step = p.speed * dt
+        side = p.side
+        px[i] = min(max(px[i] + step * hc[i], 0.0), side)
+        py[i] = min(max(py[i] + step * hs[i], 0.0), side)
+        timer[i] -= dt
+        return NO_DRAW
+    dturn = p.omega * dt
+    if timer[i] - dt <= 0.0:  # the turn ends: look along the post-rotation heading
+        h = heading[i] + turn_dir[i] * dturn
+        hit = obstacle_ahead(px, py, gx, gy, safe, p, cs, ci, i, math.cos(h), math.sin(h), tick)
+        ahead[i] = 1.0 if hit else 0.0
+    else:
+        ahead[i] = 0.0
+    heading[i] += turn_dir[i] * dturn
+    timer[i] -= dt
+    if timer[i] <= 0.0:
+        return END_TURN if ahead[i] == 0.0 else TURN_AGAIN
+    return NO_DRAW
+
+
+@njit(cache=True, inline="always", _nrt=False)
+def motion_draw(r: tuple, p: Params, rng: np.ndarray, i: int, code: int) -> None:
+    """The random draws :func:`motion_step` left for robot i (``code``), from the stream."""
+    motion, timer, _, heading, turn_dir, _, _, hc, hs, _ = r
+    if code == START_TURN:
+        motion[i] = L.TURN
+        turn_dir[i] = 1.0 if uniform_open(rng) < 0.5 else -1.0
+        timer[i] = p.turn_max * uniform_open(rng)
+    elif code == END_TURN:
+        motion[i] = L.FORWARD
+        timer[i] = exponential(rng, p.fwd_mean)
+        hc[i] = math.cos(heading[i])
+        hs[i] = math.sin(heading[i])
+    elif code == TURN_AGAIN:
+        timer[i] = p.turn_max * uniform_open(rng)
+
+
+@njit(cache=True, inline="always", _nrt=False)
+def motion_arrays(r: Robots, g: Grid) -> tuple:
+    """The arrays of :func:`motion_step`, taken out of the records once per tick."""
+    return ((r.motion, r.motion_timer, r.ahead, r.heading, r.turn_dir, r.pos_x, r.pos_y,
+             r.head_cos, r.head_sin, r.safe_until), (g.start, g.items, g.x, g.y))
+
+
 @njit(cache=True, _nrt=False)
 def motion_env(r: Robots, p: Params, g: Grid, rng: np.ndarray, tick: int) -> None:
-    """Step 1 of a tick: the random-walk state machine of every robot (cos / sin of the
-    heading are cached in head_cos / head_sin and refreshed when a turn ends)."""
-    n = r.pos_x.shape[0]
-    dt = p.dt
-    step = p.speed * dt
-    dturn = p.omega * dt
-    side = p.side
-    motion, timer, ahead, heading, turn_dir = r.motion, r.motion_timer, r.ahead, r.heading, r.turn_dir
-    px, py, hc, hs, safe = r.pos_x, r.pos_y, r.head_cos, r.head_sin, r.safe_until
-    cs, ci = g.start, g.items
-    for i in range(n):
-        if motion[i] == L.FORWARD:
-            hit = obstacle_ahead(px, py, safe, p, cs, ci, i, hc[i], hs[i], tick)
-            ahead[i] = 1.0 if hit else 0.0
-        elif timer[i] - dt <= 0.0:
-            h = heading[i] + turn_dir[i] * dturn
-            hit = obstacle_ahead(px, py, safe, p, cs, ci, i, math.cos(h), math.sin(h), tick)
-            ahead[i] = 1.0 if hit else 0.0
-        else:
-            ahead[i] = 0.0
-    for i in range(n):
-        if motion[i] == L.FORWARD:
-            if ahead[i] != 0.0 or timer[i] <= 0.0:
-                motion[i] = L.TURN
-                turn_dir[i] = 1.0 if uniform_open(rng) < 0.5 else -1.0
-                timer[i] = p.turn_max * uniform_open(rng)
-            else:
-                px[i] = min(max(px[i] + step * hc[i], 0.0), side)
-                py[i] = min(max(py[i] + step * hs[i], 0.0), side)
-                timer[i] -= dt
-        else:
-            heading[i] += turn_dir[i] * dturn
-            timer[i] -= dt
-            if timer[i] <= 0.0:
-                if ahead[i] == 0.0:
-                    motion[i] = L.FORWARD
-                    timer[i] = exponential(rng, p.fwd_mean)
-                    hc[i] = math.cos(heading[i])
-                    hs[i] = math.sin(heading[i])
-                else:
-                    timer[i] = p.turn_max * uniform_open(rng)
+    """Step 1 of a tick: the random-walk state machine of every robot, in index order, each
+    robot's draws right after its step (cos / sin of the heading are cached in head_cos /
+    head_sin and refreshed when a turn ends). Obstacles are seen at the start-of-tick
+    positions: the grid's copy, which the moves of this tick do not change."""
+    ra, ga = motion_arrays(r, g)
+    for i in range(r.pos_x.shape[0]):
+        code = motion_step(ra, p, ga, i, tick)
+        if code != NO_DRAW:
+            motion_draw(ra, p, rng, i, code)
 
 
 @njit(cache=True, _nrt=False)

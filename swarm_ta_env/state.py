@@ -59,14 +59,18 @@ class Robots(NamedTuple):
 
 
 class Grid(NamedTuple):
-    """Neighbour grid of one environment (int32): robots of cell c are
-    ``items[start[c]:start[c + 1]]`` in index order; ``cell_of[i]``; ``buf`` is the scratch
+    """Neighbour grid of one environment: robots of cell c are
+    ``items[start[c]:start[c + 1]]`` in index order, and ``x[t]``, ``y[t]`` are the position of
+    robot ``items[t]`` (the positions in cell order: a range query then reads a few contiguous
+    runs instead of one scattered robot after another); ``cell_of[i]``; ``buf`` is the scratch
     list of robots in range that :func:`swarm_ta_env.grid.gather` fills."""
 
     start: np.ndarray  # int32[ncell + 1]
     items: np.ndarray  # int32[N]
     cell_of: np.ndarray  # int32[N]
     buf: np.ndarray  # int32[N]
+    x: np.ndarray  # float64[N], m
+    y: np.ndarray  # float64[N], m
 
 
 class Inbox(NamedTuple):
@@ -146,6 +150,8 @@ class BatchArrays(NamedTuple):
     last_bcast: np.ndarray
     has_bcast: np.ndarray
     buf: np.ndarray
+    cell_x: np.ndarray
+    cell_y: np.ndarray
     metrics: np.ndarray
     series: np.ndarray
     traj: np.ndarray
@@ -168,7 +174,7 @@ class EngineState(BatchArrays):
     metrics: float64[B, N_METRICS]; series: float64[B, S, T] (F, and L, G, xbar when
     recorded); traj: float64[B, T or 0, N]; ticks: int64[B] ticks completed per environment;
     params: float64[B, N_PARAMS] rows of Params; ftab / gtab: float64[B, K, 3] landscape
-    tables; cell_start / cell_items / cell_of / buf: neighbour-grid scratch.
+    tables; cell_start / cell_items / cell_of / buf / cell_x / cell_y: neighbour-grid scratch.
     """
 
     __slots__ = ()
@@ -191,6 +197,8 @@ class EngineState(BatchArrays):
             last_bcast=np.zeros((B, N, L.N_MSG)),
             has_bcast=np.zeros((B, N), dtype=np.bool_),
             buf=np.zeros((B, N), dtype=np.int32),
+            cell_x=np.zeros((B, N)),
+            cell_y=np.zeros((B, N)),
             metrics=np.zeros((B, L.N_METRICS)),
             series=np.zeros((B, 4 if record_series else 1, n_cols)),
             traj=np.zeros((B, n_cols if record_genomes else 0, N)),
@@ -235,7 +243,8 @@ def robots_of(R: np.ndarray) -> Robots:
 def env_of(st: BatchArrays, b: int) -> EnvState:
     """Environment ``b``'s :class:`EnvState` (views into the batch arrays)."""
     return EnvState(robots=robots_of(st.robots[b]), fires=st.fires[b], rng=st.rng[b],
-                    grid=Grid(st.cell_start[b], st.cell_items[b], st.cell_of[b], st.buf[b]),
+                    grid=Grid(st.cell_start[b], st.cell_items[b], st.cell_of[b], st.buf[b],
+                              st.cell_x[b], st.cell_y[b]),
                     inbox=Inbox(st.inbox_n[b], st.inbox_src[b], st.inbox_msg[b], st.last_bcast[b],
                                 st.has_bcast[b]),
                     metrics=st.metrics[b], series=st.series[b], traj=st.traj[b])

@@ -37,13 +37,26 @@ def policy_act(pol: Any, s: EnvState, tick: int, out: np.ndarray) -> None:
     raise NotImplementedError("policy_act is compiled only")
 
 
-def register_policy(cls: type, env_view: Callable, act: Callable) -> None:
+_DECISION_COSTS: dict[type, Callable[[Any], float]] = {}
+
+
+def register_policy(cls: type, env_view: Callable, act: Callable,
+                    decision_cost: Callable[[Any], float] | None = None) -> None:
     """Make NamedTuple class ``cls`` a compiled policy: ``env_view(pol, b)`` returns
     environment b's policy record, ``act(pol_b, s, tick, out)`` fills out float64[3, N] with
     the new (x, y, rho) of environment state ``s`` at tick ``tick`` (only the firing robots'
     entries are applied). Both are ``@njit(cache=True, _nrt=False)`` functions, like every
     kernel of the tick (see :mod:`swarm_ta_env.state`: a function that returns views must not
-    count references when its callers do not)."""
+    count references when its callers do not).
+
+    ``act`` may read the robots' genome and message fields (genome, pi, msg_y, msg_rho,
+    f_cache, xbar_local, n_in_range, noise_*), ``fires`` and the inbox, and its own record;
+    it must not read the motion fields (positions, headings, timers, clocks) or the grid:
+    a single large swarm (:mod:`swarm_ta_env.parallel`) moves its robots for the next tick
+    while the policy decides. ``decision_cost(pol)`` (Python; default 10) is the cost of one
+    firing robot's decision in units of one robot's motion step, which only balances that
+    overlap between threads: results never depend on it."""
+    _DECISION_COSTS[cls] = decision_cost if decision_cost is not None else (lambda _pol: 10.0)
 
     @overload(policy_env, jit_options={"_nrt": False})
     def _env(pol, b):
@@ -56,6 +69,16 @@ def register_policy(cls: type, env_view: Callable, act: Callable) -> None:
         if getattr(pol, "instance_class", None) is cls:
             return lambda pol, s, tick, out: act(pol, s, tick, out)
         return None
+
+
+def decision_cost(pol: Any) -> float:
+    """The registered cost of one decision of compiled policy ``pol`` (see
+    :func:`register_policy`), in robot motion steps."""
+    cost = _DECISION_COSTS.get(type(pol))
+    if cost is None:
+        raise TypeError(f"{type(pol).__name__} is not a registered compiled policy "
+                        "(see swarm_ta_env.ticks.register_policy)")
+    return float(cost(pol))
 
 
 class Actions(NamedTuple):
@@ -81,7 +104,7 @@ def _actions_act(pol: Actions, s: EnvState, tick: int, out: np.ndarray) -> None:
         out[2, i] = rho[i]
 
 
-register_policy(Actions, _actions_env, _actions_act)
+register_policy(Actions, _actions_env, _actions_act, lambda _pol: 0.0)
 
 
 @njit(cache=True, _nrt=False)

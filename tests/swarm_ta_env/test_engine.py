@@ -8,6 +8,7 @@ under a deterministic policy that uses every message field.
 from __future__ import annotations
 
 import math
+from typing import Any
 
 import numba
 import numpy as np
@@ -101,9 +102,11 @@ def assert_same_state(engine: SwarmEngine, b: int, ref: ReferenceSwarm, where: s
 
 
 def run_agreement(world: WorldConfig, scenario: str | Scenario, w: float = 0.5,
-                  seeds: list[int] = SEEDS) -> tuple[SwarmEngine, list[ReferenceSwarm]]:
-    """Step a batched engine and one reference per seed side by side, comparing every tick."""
-    engine = SwarmEngine(world, scenario, w, n_envs=len(seeds), record_series=True)
+                  seeds: list[int] = SEEDS,
+                  **engine_options: Any) -> tuple[SwarmEngine, list[ReferenceSwarm]]:
+    """Step a batched engine and one reference per seed side by side, comparing every tick
+    (``engine_options``: more SwarmEngine arguments)."""
+    engine = SwarmEngine(world, scenario, w, n_envs=len(seeds), record_series=True, **engine_options)
     refs = [ReferenceSwarm(world, scenario, w) for _ in seeds]
     engine.reset(seeds)
     for ref, s in zip(refs, seeds, strict=True):

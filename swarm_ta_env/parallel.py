@@ -1,0 +1,297 @@
+"""Parallelism inside ONE environment, for a batch of one large swarm (issue 12): the same tick
+as :mod:`swarm_ta_env.kernels` / :mod:`swarm_ta_env.comms`, split so that the per-robot work
+runs on every numba thread while every result stays bit-identical to the serial kernels,
+whatever the thread count (tested against the serial path, which is itself tested against the
+reference simulator).
+
+How each step of the tick is split (N robots, T threads):
+
+1. motion: every robot's step in parallel (:func:`swarm_ta_env.kernels.motion_step`: robot i
+   writes only its own fields and sees the others at their start-of-tick positions, the
+   grid's copy), except the random draws: a robot that starts or ends a turn is only marked;
+   then ONE serial pass in index order makes exactly the serial kernel's draws (turn
+   direction and length, FORWARD timer) from the environment's stream, in the same order.
+2. the neighbour grid: serial (a counting sort, about 5% of a tick).
+3. clocks: the countdowns in parallel; one serial pass draws the firing robots' Exp
+   increments in index order and lists them (``fire_idx``).
+4. measurement and inbox delivery: the noise draws first, serially, per firing robot in index
+   order (f then g, as the serial kernel draws them). The arena is then cut into T stripes of
+   cell columns. Thread t walks the firing robots in index order; for each one whose 3 x 3
+   cell block touches its stripe it gathers the robots in range (sorted, as the serial kernel
+   does), computes xbar and Pi with the same arithmetic, writes the sender's own fields if the
+   sender lies in its stripe, and delivers the message to the receivers in its stripe only.
+   Every inbox is therefore written by one thread, sender by sender in index order, exactly
+   as the serial broadcast writes it; no two threads write the same memory.
+5. the policy: serial (its draws come from one stream in firing order).
+6. apply in parallel over the firing robots; the record (L and xbar summed in index order)
+   serial, because a parallel reduction would round differently.
+
+Only the "inbox" message model with a compiled landscape runs step 4 in parallel; "snapshot"
+and Python landscapes use the serial step 4. These functions keep numba's reference counting
+(they allocate their scratch), so they take whole records as arguments and never call a
+function that returns views of them (see :mod:`swarm_ta_env.state`).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numba import njit, prange
+
+from swarm_ta_env import layout as L
+from swarm_ta_env.comms import measure_broadcast_env, measure_env
+from swarm_ta_env.grid import build_grid, gather
+from swarm_ta_env.kernels import NO_DRAW, motion_arrays, motion_draw, motion_step, record_env
+from swarm_ta_env.rng import exponential, normal
+from swarm_ta_env.scenarios import mixture_value
+from swarm_ta_env.state import EnvState, Grid, Landscape, Params, Robots
+from swarm_ta_env.ticks import policy_act
+
+
+@njit(cache=True, _nrt=False)
+def _motion_steps(r: Robots, p: Params, g: Grid, tick: int, need: np.ndarray, lo: int,
+                  hi: int) -> None:
+    """:func:`swarm_ta_env.kernels.motion_step` of robots lo .. hi - 1 (codes into ``need``)."""
+    ra, ga = motion_arrays(r, g)
+    for i in range(lo, hi):
+        need[i] = motion_step(ra, p, ga, i, tick)
+
+
+@njit(cache=True, _nrt=False)
+def _motion_draws(r: Robots, p: Params, g: Grid, rng: np.ndarray, need: np.ndarray) -> None:
+    """The draws the steps left, in index order, from the environment's stream."""
+    ra, _ = motion_arrays(r, g)
+    for i in range(need.shape[0]):
+        code = need[i]
+        if code != NO_DRAW:
+            motion_draw(ra, p, rng, i, code)
+
+
+@njit(cache=True, parallel=True, _nrt=True)
+def motion_par(r: Robots, p: Params, g: Grid, rng: np.ndarray, tick: int, need: np.ndarray,
+               n_chunks: int) -> None:
+    """Step 1 (:func:`swarm_ta_env.kernels.motion_env`): the robots' steps in ``n_chunks``
+    parallel chunks, then the draws in index order; ``need`` is int8[N] scratch."""
+    n = need.shape[0]
+    for t in prange(n_chunks):
+        _motion_steps(r, p, g, tick, need, (t * n) // n_chunks, ((t + 1) * n) // n_chunks)
+    _motion_draws(r, p, g, rng, need)
+
+
+@njit(cache=True, parallel=True, _nrt=True)
+def clocks_par(r: Robots, p: Params, tick: int, fires: np.ndarray, rng: np.ndarray,
+               fire_idx: np.ndarray) -> int:
+    """Step 3 (:func:`swarm_ta_env.kernels.clocks_env`): the firing robots, also listed in
+    index order in ``fire_idx[:count]``; returns count."""
+    n = fires.shape[0]
+    if p.sync:
+        now = (tick % p.period_ticks) == 0
+        for i in prange(n):
+            fires[i] = now
+            fire_idx[i] = i
+        return n if now else 0
+    dt = p.dt
+    mean = p.loop_mean
+    clock = r.clock
+    for i in prange(n):
+        clock[i] -= dt
+        fires[i] = clock[i] <= 0.0
+    count = 0
+    for i in range(n):  # the Exp draws, in index order
+        if fires[i]:
+            clock[i] += exponential(rng, mean)
+            fire_idx[count] = i
+            count += 1
+    return count
+
+
+@njit(cache=True, parallel=True, _nrt=True)
+def measure_broadcast_par(s: EnvState, p: Params, land: Landscape, fire_idx: np.ndarray, nf: int,
+                          bufs: np.ndarray) -> int:
+    """Steps 4a + 4b (:func:`swarm_ta_env.comms.measure_broadcast_env`, "inbox" model, compiled
+    landscape) for the ``nf`` firing robots ``fire_idx[:nf]``, in stripes of cell columns, one
+    per row of the int32[T, N] scratch ``bufs``; returns the messages dropped."""
+    r, g, box, rng = s.robots, s.grid, s.inbox, s.rng
+    genome, xbar_local, n_in_range, pi = r.genome, r.xbar_local, r.n_in_range, r.pi
+    noise_f, noise_g, msg_y, msg_rho = r.noise_f, r.noise_g, r.msg_y, r.msg_rho
+    px, py, cs, ci, cell_of, grid_x, grid_y = (r.pos_x, r.pos_y, g.start, g.items, g.cell_of,
+                                                 g.x, g.y)
+    count, sender, msg, last, has_last = box.count, box.sender, box.msg, box.last, box.has_last
+    ftab, gtab = land.ftab, land.gtab
+    noise = p.noise
+    if noise > 0.0:  # the serial kernel's draws, in its order
+        for a in range(nf):
+            i = fire_idx[a]
+            noise_f[i] = normal(rng, 0.0, noise)
+            noise_g[i] = normal(rng, 0.0, noise)
+    w = p.w
+    ncx = p.ncx
+    comm_r = p.comm_r
+    cap = sender.shape[1]
+    n_stripes = bufs.shape[0]
+    drops = np.zeros(n_stripes, dtype=np.int64)
+    for t in prange(n_stripes):
+        lo = (t * ncx) // n_stripes
+        hi = ((t + 1) * ncx) // n_stripes  # this thread's cell columns: lo .. hi - 1
+        buf = bufs[t]
+        dropped = 0
+        for a in range(nf):
+            i = fire_idx[a]
+            cx = cell_of[i] // ncx
+            if cx < lo - 1 or cx > hi:  # its 3 x 3 block misses the stripe
+                continue
+            k = gather(px, py, grid_x, grid_y, p, cs, ci, i, comm_r, buf)
+            total = 0.0
+            for q in range(k):
+                total += genome[buf[q]]
+            xbar = total / k
+            fv = mixture_value(ftab, genome[i]) + noise_f[i]
+            gv = mixture_value(gtab, xbar) + noise_g[i]
+            pv = (1.0 - w) * fv + w * gv
+            gx, yv, rv = genome[i], msg_y[i], msg_rho[i]
+            if lo <= cx < hi:  # the sender is this thread's
+                xbar_local[i] = xbar
+                n_in_range[i] = k
+                pi[i] = pv
+                last[i, L.M_X] = gx
+                last[i, L.M_PI] = pv
+                last[i, L.M_Y] = yv
+                last[i, L.M_RHO] = rv
+                has_last[i] = True
+            for q in range(k):
+                j = buf[q]
+                cj = cell_of[j] // ncx
+                if j == i or cj < lo or cj >= hi:
+                    continue
+                m = count[j]
+                slot = m
+                for u in range(m):
+                    if sender[j, u] == i:
+                        slot = u
+                        break
+                if slot == m:
+                    if m >= cap:
+                        dropped += 1
+                        continue
+                    count[j] = m + 1
+                    sender[j, slot] = i
+                msg[j, slot, L.M_X] = gx
+                msg[j, slot, L.M_PI] = pv
+                msg[j, slot, L.M_Y] = yv
+                msg[j, slot, L.M_RHO] = rv
+        drops[t] = dropped
+    return drops.sum()
+
+
+@njit(cache=True, parallel=True, _nrt=True)
+def apply_par(s: EnvState, land: Landscape, new_x: np.ndarray, new_y: np.ndarray,
+              new_rho: np.ndarray, fire_idx: np.ndarray, nf: int) -> None:
+    """Step 6a (:func:`swarm_ta_env.kernels.apply_env`) over the firing robots, in parallel."""
+    r, count = s.robots, s.inbox.count
+    genome, msg_y, msg_rho, f_cache, ftab = r.genome, r.msg_y, r.msg_rho, r.f_cache, land.ftab
+    compiled = land.compiled
+    for a in prange(nf):
+        i = fire_idx[a]
+        genome[i] = new_x[i]
+        msg_y[i] = 1.0 if new_y[i] >= 0.0 else -1.0
+        msg_rho[i] = new_rho[i]
+        count[i] = 0
+        if compiled:
+            f_cache[i] = mixture_value(ftab, new_x[i])
+
+
+@njit(cache=True, _nrt=True)
+def _begin(s: EnvState, p: Params, land: Landscape, tick: int, need: np.ndarray,
+           fire_idx: np.ndarray, bufs: np.ndarray) -> int:
+    """Steps 1-4 of tick ``tick``; returns the number of firing robots."""
+    motion_par(s.robots, p, s.grid, s.rng, tick, need, bufs.shape[0])
+    return _after_motion(s, p, land, tick, fire_idx, bufs)
+
+
+@njit(cache=True, _nrt=True)
+def _after_motion(s: EnvState, p: Params, land: Landscape, tick: int, fire_idx: np.ndarray,
+                  bufs: np.ndarray) -> int:
+    """Steps 2-4 of tick ``tick``; returns the number of firing robots."""
+    r = s.robots
+    build_grid(r, p, s.grid)
+    nf = clocks_par(r, p, tick, s.fires, s.rng, fire_idx)
+    s.metrics[L.MT_LOOPS] += nf
+    if land.compiled and not p.snapshot:
+        s.metrics[L.MT_OVERFLOW] += measure_broadcast_par(s, p, land, fire_idx, nf, bufs)
+    elif land.compiled:
+        s.metrics[L.MT_OVERFLOW] += measure_broadcast_env(s, p, land)
+    else:
+        measure_env(s, p, land)
+    return nf
+
+
+@njit(cache=True, _nrt=True)
+def _scratch(n: int, n_threads: int) -> tuple:
+    """need int8[N], fire_idx int32[N], and one int32[N] gather buffer per thread."""
+    return (np.empty(n, dtype=np.int8), np.empty(n, dtype=np.int32),
+            np.empty((max(n_threads, 1), n), dtype=np.int32))
+
+
+@njit(cache=True, _nrt=True)
+def begin_tick_par(s: EnvState, p: Params, land: Landscape, tick: int, n_threads: int) -> None:
+    """Steps 1-4 of tick ``tick`` (:func:`swarm_ta_env.kernels.begin_tick_env`), in parallel
+    (``n_threads``: numba's thread count, the number of stripes)."""
+    need, fire_idx, bufs = _scratch(s.fires.shape[0], n_threads)
+    _begin(s, p, land, tick, need, fire_idx, bufs)
+
+
+@njit(cache=True, _nrt=False)
+def _overlap_task(t: int, pol: tuple, robots: Robots, fires: np.ndarray, rng: np.ndarray,
+                  grid: Grid, inbox: tuple, metrics: np.ndarray, series: np.ndarray,
+                  traj: np.ndarray, p: Params, tick: int, out: np.ndarray, need: np.ndarray,
+                  split: int, steps: bool) -> None:
+    """Task t of :func:`_decide_and_move`: 0 is the policy at tick ``tick`` then the motion
+    steps of robots split .. N - 1 for the next tick; 1 the steps of robots 0 .. split - 1.
+    (The environment comes in its parts: a parallel loop takes no nested records.)"""
+    s = EnvState(robots, fires, rng, grid, inbox, metrics, series, traj)
+    if t == 0:
+        policy_act(pol, s, tick, out)
+        if steps:
+            _motion_steps(s.robots, p, s.grid, tick + 1, need, split, need.shape[0])
+    elif steps:
+        _motion_steps(s.robots, p, s.grid, tick + 1, need, 0, split)
+
+
+@njit(cache=True, parallel=True, _nrt=True)
+def _decide_and_move(pol: tuple, robots: Robots, fires: np.ndarray, rng: np.ndarray, grid: Grid,
+                     inbox: tuple, metrics: np.ndarray, series: np.ndarray, traj: np.ndarray,
+                     p: Params, tick: int, out: np.ndarray, need: np.ndarray, split: int,
+                     steps: bool) -> None:
+    """The policy of tick ``tick`` beside the next tick's motion steps (two tasks, one per
+    thread): they touch disjoint fields (see :func:`swarm_ta_env.ticks.register_policy`), and
+    neither draws from the engine's stream. (The environment comes in its parts, as
+    arguments: numba's parallel loops cannot take a nested record.)"""
+    for t in prange(2):
+        _overlap_task(t, pol, robots, fires, rng, grid, inbox, metrics, series, traj, p, tick,
+                      out, need, split, steps)
+
+
+@njit(cache=True, _nrt=True)
+def run_ticks_par(s: EnvState, p: Params, land: Landscape, t0: int, t1: int, pol: tuple,
+                  out: np.ndarray, n_threads: int, decision_cost: float) -> None:
+    """:func:`swarm_ta_env.ticks.run_ticks` (compiled landscape) with the parallel steps, and
+    the policy of tick k run beside the motion steps of tick k + 1 (which read nothing the
+    policy writes, and write nothing it reads). ``decision_cost``: one decision's cost in
+    robot motion steps (:func:`swarm_ta_env.ticks.decision_cost`), which sets how many robots
+    the policy's thread also moves."""
+    n = s.fires.shape[0]
+    need, fire_idx, bufs = _scratch(n, n_threads)
+    ox, oy, orho = out[0], out[1], out[2]
+    if t0 >= t1:
+        return
+    r = s.robots
+    nf = _begin(s, p, land, t0, need, fire_idx, bufs)
+    for k in range(t0, t1):
+        steps = k + 1 < t1
+        split = min(max((n + int(nf * decision_cost)) // 2, n // 2), n)
+        _decide_and_move(pol, r, s.fires, s.rng, s.grid, s.inbox, s.metrics, s.series, s.traj, p,
+                         k, out, need, split, steps)
+        apply_par(s, land, ox, oy, orho, fire_idx, nf)
+        record_env(s, p, land, 0.0, k + 1)
+        if steps:
+            _motion_draws(r, p, s.grid, s.rng, need)
+            nf = _after_motion(s, p, land, k + 1, fire_idx, bufs)
