@@ -11,9 +11,11 @@ How each step of the tick is split (N robots, T threads):
    grid's copy), except the random draws: a robot that starts or ends a turn is only marked;
    then ONE serial pass in index order makes exactly the serial kernel's draws (turn
    direction and length, FORWARD timer) from the environment's stream, in the same order.
-2. the neighbour grid: serial (a counting sort, about 5% of a tick).
-3. clocks: the countdowns in parallel; one serial pass draws the firing robots' Exp
-   increments in index order and lists them (``fire_idx``).
+2. the neighbour grid: serial (a counting sort; a parallel counting sort by chunks of robots
+   was no faster on this machine, 0.88 against 0.77 ms at N = 100,000).
+3. clocks: the countdowns in parallel; one serial pass takes the firing robots' raw words
+   from the stream in index order and lists the robots (``fire_idx``); the Exp values are
+   made of those words in parallel.
 4. measurement and inbox delivery: the noise draws first, serially, per firing robot in index
    order (f then g, as the serial kernel draws them). The arena is then cut into T stripes of
    cell columns. Thread t walks the firing robots in index order; for each one whose 3 x 3
@@ -21,10 +23,18 @@ How each step of the tick is split (N robots, T threads):
    does), computes xbar and Pi with the same arithmetic, writes the sender's own fields if the
    sender lies in its stripe, and delivers the message to the receivers in its stripe only.
    Every inbox is therefore written by one thread, sender by sender in index order, exactly
-   as the serial broadcast writes it; no two threads write the same memory.
-5. the policy: serial (its draws come from one stream in firing order).
-6. apply in parallel over the firing robots; the record (L and xbar summed in index order)
-   serial, because a parallel reduction would round differently.
+   as the serial broadcast writes it; no two threads write the same memory. The data of the
+   next senders are prefetched (:mod:`swarm_ta_env.cache_hints`).
+5. the policy: serial (its draws come from one stream in firing order), but beside the
+   motion steps of the next tick, which read nothing the policy writes and write nothing it
+   reads (:func:`swarm_ta_env.ticks.register_policy` says what a policy may read);
+6. apply and record (L and xbar summed in index order: a parallel reduction would round
+   differently) serial, beside the next tick's motion draws and grid.
+
+So in :func:`run_ticks_par` the work of tick k + 1 starts while tick k ends::
+
+    [policy(k) | motion steps(k + 1)]   [apply, record(k) | motion draws, grid(k + 1)]
+    clocks(k + 1)   measurement and messages(k + 1)
 
 Only the "inbox" message model with a compiled landscape runs step 4 in parallel; "snapshot"
 and Python landscapes use the serial step 4. These functions keep numba's reference counting
@@ -34,14 +44,18 @@ function that returns views of them (see :mod:`swarm_ta_env.state`).
 
 from __future__ import annotations
 
+import math
+from typing import NamedTuple
+
 import numpy as np
 from numba import njit, prange
 
 from swarm_ta_env import layout as L
+from swarm_ta_env.cache_hints import prefetch
 from swarm_ta_env.comms import measure_broadcast_env, measure_env
 from swarm_ta_env.grid import build_grid, gather
-from swarm_ta_env.kernels import NO_DRAW, motion_arrays, motion_draw, motion_step, record_env
-from swarm_ta_env.rng import exponential, normal
+from swarm_ta_env.kernels import NO_DRAW, apply_env, motion_arrays, motion_draw, motion_step, record_env
+from swarm_ta_env.rng import next_u64, normal, uniform_of_word
 from swarm_ta_env.scenarios import mixture_value
 from swarm_ta_env.state import EnvState, Grid, Landscape, Params, Robots
 from swarm_ta_env.ticks import policy_act
@@ -79,9 +93,11 @@ def motion_par(r: Robots, p: Params, g: Grid, rng: np.ndarray, tick: int, need: 
 
 @njit(cache=True, parallel=True, _nrt=True)
 def clocks_par(r: Robots, p: Params, tick: int, fires: np.ndarray, rng: np.ndarray,
-               fire_idx: np.ndarray) -> int:
+               fire_idx: np.ndarray, words: np.ndarray) -> int:
     """Step 3 (:func:`swarm_ta_env.kernels.clocks_env`): the firing robots, also listed in
-    index order in ``fire_idx[:count]``; returns count."""
+    index order in ``fire_idx[:count]``; returns count. The countdowns and the Exp values run
+    in parallel; only taking the raw words from the stream (``words``: uint64[N] scratch) is
+    serial, in index order."""
     n = fires.shape[0]
     if p.sync:
         now = (tick % p.period_ticks) == 0
@@ -96,12 +112,17 @@ def clocks_par(r: Robots, p: Params, tick: int, fires: np.ndarray, rng: np.ndarr
         clock[i] -= dt
         fires[i] = clock[i] <= 0.0
     count = 0
-    for i in range(n):  # the Exp draws, in index order
+    for i in range(n):  # the draws, in index order
         if fires[i]:
-            clock[i] += exponential(rng, mean)
+            words[count] = next_u64(rng)
             fire_idx[count] = i
             count += 1
+    for a in prange(count):  # exponential(rng, mean) of those words
+        clock[fire_idx[a]] += -mean * math.log(uniform_of_word(words[a]))
     return count
+
+
+_AHEAD = 16  # senders of prefetch distance (measured at N = 100,000: 15% off the step's time)
 
 
 @njit(cache=True, parallel=True, _nrt=True)
@@ -135,6 +156,13 @@ def measure_broadcast_par(s: EnvState, p: Params, land: Landscape, fire_idx: np.
         buf = bufs[t]
         dropped = 0
         for a in range(nf):
+            if a + _AHEAD < nf:  # the sender after next: its data lie scattered in memory
+                nxt = fire_idx[a + _AHEAD]
+                prefetch(cell_of, nxt)
+                prefetch(px, nxt)
+                prefetch(py, nxt)
+                prefetch(genome, nxt)
+                prefetch(count, nxt)
             i = fire_idx[a]
             cx = cell_of[i] // ncx
             if cx < lo - 1 or cx > hi:  # its 3 x 3 block misses the stripe
@@ -182,41 +210,40 @@ def measure_broadcast_par(s: EnvState, p: Params, land: Landscape, fire_idx: np.
     return drops.sum()
 
 
-@njit(cache=True, parallel=True, _nrt=True)
-def apply_par(s: EnvState, land: Landscape, new_x: np.ndarray, new_y: np.ndarray,
-              new_rho: np.ndarray, fire_idx: np.ndarray, nf: int) -> None:
-    """Step 6a (:func:`swarm_ta_env.kernels.apply_env`) over the firing robots, in parallel."""
-    r, count = s.robots, s.inbox.count
-    genome, msg_y, msg_rho, f_cache, ftab = r.genome, r.msg_y, r.msg_rho, r.f_cache, land.ftab
-    compiled = land.compiled
-    for a in prange(nf):
-        i = fire_idx[a]
-        genome[i] = new_x[i]
-        msg_y[i] = 1.0 if new_y[i] >= 0.0 else -1.0
-        msg_rho[i] = new_rho[i]
-        count[i] = 0
-        if compiled:
-            f_cache[i] = mixture_value(ftab, new_x[i])
+class Scratch(NamedTuple):
+    """Work arrays of the parallel tick (allocated once per call): ``need`` int8[N] (draws
+    left by the motion steps), ``fire_idx`` int32[N] (the firing robots, in index order),
+    ``words`` uint64[N] (raw clock draws), ``bufs`` int32[T, N] (one gather buffer per
+    stripe)."""
+
+    need: np.ndarray
+    fire_idx: np.ndarray
+    words: np.ndarray
+    bufs: np.ndarray
 
 
 @njit(cache=True, _nrt=True)
-def _begin(s: EnvState, p: Params, land: Landscape, tick: int, need: np.ndarray,
-           fire_idx: np.ndarray, bufs: np.ndarray) -> int:
+def _scratch(n: int, n_threads: int) -> Scratch:
+    return Scratch(np.empty(n, dtype=np.int8), np.empty(n, dtype=np.int32),
+                   np.empty(n, dtype=np.uint64), np.empty((max(n_threads, 1), n), dtype=np.int32))
+
+
+@njit(cache=True, _nrt=True)
+def _begin(s: EnvState, p: Params, land: Landscape, tick: int, w: Scratch) -> int:
     """Steps 1-4 of tick ``tick``; returns the number of firing robots."""
-    motion_par(s.robots, p, s.grid, s.rng, tick, need, bufs.shape[0])
-    return _after_motion(s, p, land, tick, fire_idx, bufs)
+    motion_par(s.robots, p, s.grid, s.rng, tick, w.need, w.bufs.shape[0])
+    build_grid(s.robots, p, s.grid)
+    return _fire_and_measure(s, p, land, tick, w)
 
 
 @njit(cache=True, _nrt=True)
-def _after_motion(s: EnvState, p: Params, land: Landscape, tick: int, fire_idx: np.ndarray,
-                  bufs: np.ndarray) -> int:
-    """Steps 2-4 of tick ``tick``; returns the number of firing robots."""
+def _fire_and_measure(s: EnvState, p: Params, land: Landscape, tick: int, w: Scratch) -> int:
+    """Steps 3-4 of tick ``tick``; returns the number of firing robots."""
     r = s.robots
-    build_grid(r, p, s.grid)
-    nf = clocks_par(r, p, tick, s.fires, s.rng, fire_idx)
+    nf = clocks_par(r, p, tick, s.fires, s.rng, w.fire_idx, w.words)
     s.metrics[L.MT_LOOPS] += nf
     if land.compiled and not p.snapshot:
-        s.metrics[L.MT_OVERFLOW] += measure_broadcast_par(s, p, land, fire_idx, nf, bufs)
+        s.metrics[L.MT_OVERFLOW] += measure_broadcast_par(s, p, land, w.fire_idx, nf, w.bufs)
     elif land.compiled:
         s.metrics[L.MT_OVERFLOW] += measure_broadcast_env(s, p, land)
     else:
@@ -225,18 +252,10 @@ def _after_motion(s: EnvState, p: Params, land: Landscape, tick: int, fire_idx: 
 
 
 @njit(cache=True, _nrt=True)
-def _scratch(n: int, n_threads: int) -> tuple:
-    """need int8[N], fire_idx int32[N], and one int32[N] gather buffer per thread."""
-    return (np.empty(n, dtype=np.int8), np.empty(n, dtype=np.int32),
-            np.empty((max(n_threads, 1), n), dtype=np.int32))
-
-
-@njit(cache=True, _nrt=True)
 def begin_tick_par(s: EnvState, p: Params, land: Landscape, tick: int, n_threads: int) -> None:
     """Steps 1-4 of tick ``tick`` (:func:`swarm_ta_env.kernels.begin_tick_env`), in parallel
     (``n_threads``: numba's thread count, the number of stripes)."""
-    need, fire_idx, bufs = _scratch(s.fires.shape[0], n_threads)
-    _begin(s, p, land, tick, need, fire_idx, bufs)
+    _begin(s, p, land, tick, _scratch(s.fires.shape[0], n_threads))
 
 
 @njit(cache=True, _nrt=False)
@@ -270,6 +289,36 @@ def _decide_and_move(pol: tuple, robots: Robots, fires: np.ndarray, rng: np.ndar
                       out, need, split, steps)
 
 
+@njit(cache=True, _nrt=False)
+def _regrid_task(t: int, robots: Robots, fires: np.ndarray, rng: np.ndarray, grid: Grid,
+                 inbox: tuple, metrics: np.ndarray, series: np.ndarray, traj: np.ndarray,
+                 p: Params, land: Landscape, tick: int, new_x: np.ndarray, new_y: np.ndarray,
+                 new_rho: np.ndarray, need: np.ndarray, steps: bool) -> None:
+    """Task t of :func:`_record_and_regrid`: 0 applies the decisions of tick ``tick`` and
+    records it; 1 makes the next tick's motion draws and rebuilds the grid."""
+    s = EnvState(robots, fires, rng, grid, inbox, metrics, series, traj)
+    if t == 0:
+        apply_env(s, land, new_x, new_y, new_rho)
+        record_env(s, p, land, 0.0, tick + 1)
+    elif steps:
+        _motion_draws(robots, p, grid, rng, need)
+        build_grid(robots, p, grid)
+
+
+@njit(cache=True, parallel=True, _nrt=True)
+def _record_and_regrid(robots: Robots, fires: np.ndarray, rng: np.ndarray, grid: Grid,
+                       inbox: tuple, metrics: np.ndarray, series: np.ndarray, traj: np.ndarray,
+                       p: Params, land: Landscape, tick: int, new_x: np.ndarray,
+                       new_y: np.ndarray, new_rho: np.ndarray, need: np.ndarray,
+                       steps: bool) -> None:
+    """Apply + record of tick ``tick`` beside the next tick's motion draws and grid (two tasks):
+    the one writes genomes, messages, inbox counts and the record, the other motion fields,
+    the engine's stream and the grid."""
+    for t in prange(2):
+        _regrid_task(t, robots, fires, rng, grid, inbox, metrics, series, traj, p, land, tick,
+                     new_x, new_y, new_rho, need, steps)
+
+
 @njit(cache=True, _nrt=True)
 def run_ticks_par(s: EnvState, p: Params, land: Landscape, t0: int, t1: int, pol: tuple,
                   out: np.ndarray, n_threads: int, decision_cost: float) -> None:
@@ -279,19 +328,18 @@ def run_ticks_par(s: EnvState, p: Params, land: Landscape, t0: int, t1: int, pol
     robot motion steps (:func:`swarm_ta_env.ticks.decision_cost`), which sets how many robots
     the policy's thread also moves."""
     n = s.fires.shape[0]
-    need, fire_idx, bufs = _scratch(n, n_threads)
+    w = _scratch(n, n_threads)
     ox, oy, orho = out[0], out[1], out[2]
     if t0 >= t1:
         return
     r = s.robots
-    nf = _begin(s, p, land, t0, need, fire_idx, bufs)
+    nf = _begin(s, p, land, t0, w)
     for k in range(t0, t1):
         steps = k + 1 < t1
         split = min(max((n + int(nf * decision_cost)) // 2, n // 2), n)
         _decide_and_move(pol, r, s.fires, s.rng, s.grid, s.inbox, s.metrics, s.series, s.traj, p,
-                         k, out, need, split, steps)
-        apply_par(s, land, ox, oy, orho, fire_idx, nf)
-        record_env(s, p, land, 0.0, k + 1)
+                         k, out, w.need, split, steps)
+        _record_and_regrid(r, s.fires, s.rng, s.grid, s.inbox, s.metrics, s.series, s.traj, p,
+                           land, k, ox, oy, orho, w.need, steps)
         if steps:
-            _motion_draws(r, p, s.grid, s.rng, need)
-            nf = _after_motion(s, p, land, k + 1, fire_idx, bufs)
+            nf = _fire_and_measure(s, p, land, k + 1, w)

@@ -70,13 +70,20 @@ def next_u64(s: np.ndarray) -> np.uint64:
 
 
 @njit(cache=True)
+def uniform_of_word(word: np.uint64) -> float:
+    """The uniform in (0, 1) that :func:`uniform_open` makes of one raw word (so a draw can be
+    taken from the stream in one place and turned into a value in another)."""
+    k = word >> np.uint64(11)
+    u = (float(k) + 0.5) * _TWO_M53
+    return u if u < 1.0 else _BELOW_ONE
+
+
+@njit(cache=True)
 def uniform_open(s: np.ndarray) -> float:
     """One uniform draw in the open interval (0, 1): (k + 1/2) 2**-53, k in [0, 2**53), rounded
     to float64; k = 2**53 - 1 would round to 1.0 and gives the largest float below 1 instead
     (so an exponential draw is never 0 and a normal one never infinite)."""
-    k = next_u64(s) >> np.uint64(11)
-    u = (float(k) + 0.5) * _TWO_M53
-    return u if u < 1.0 else _BELOW_ONE
+    return uniform_of_word(next_u64(s))
 
 
 @njit(cache=True)
