@@ -34,6 +34,7 @@ from numba import njit, prange
 
 from agents.base import LoopView, Policy
 from swarm_ta_env import layout as L
+from swarm_ta_env.cache_hints import prefetch
 from swarm_ta_env.config import check_choice, check_range
 from swarm_ta_env.rng import randint, seed_states, truncated_normal, uniform_open
 from swarm_ta_env.ticks import register_policy
@@ -117,6 +118,22 @@ def _walk_centre(i: int, x: np.ndarray, pi: np.ndarray, ps: np.ndarray) -> float
     return ps[PS_XPRIME, i]
 
 
+_PREFETCH_AHEAD = 8  # firing robots; a decision reads a scattered inbox row and state
+
+
+@njit(cache=True, inline="always", _nrt=False)
+def _prefetch_robot(j, x, pi, y, inbox_n, inbox, ps):
+    """Ask the CPU to start loading what robot j's decision reads (a hint: no value changes)."""
+    prefetch(inbox, j)
+    prefetch(inbox[j], 2)
+    prefetch(inbox_n, j)
+    prefetch(x, j)
+    prefetch(pi, j)
+    prefetch(y, j)
+    for f in range(ps.shape[0]):
+        prefetch(ps[f], j)
+
+
 @njit(cache=True, _nrt=False)
 def act_env(prm: np.ndarray, fires: np.ndarray, x: np.ndarray, pi: np.ndarray, y: np.ndarray,
             rho: np.ndarray, inbox_n: np.ndarray, inbox: np.ndarray, ps: np.ndarray,
@@ -127,12 +144,22 @@ def act_env(prm: np.ndarray, fires: np.ndarray, x: np.ndarray, pi: np.ndarray, y
     sigma = prm[PR_SIGMA]
     clip = prm[PR_CLIP] != 0.0
     scale = prm[PR_AFFINITY]
-    for i in range(x.shape[0]):
+    n = x.shape[0]
+    ahead = 0  # the firing robots up to here have had their data prefetched
+    hinted = 0
+    done = 0
+    for i in range(n):
         out_x[i] = x[i]
         out_y[i] = y[i]
         out_rho[i] = rho[i]
         if not fires[i] or code == STATIC:
             continue
+        done += 1
+        while ahead < n and hinted < done + _PREFETCH_AHEAD:  # no effect on values
+            if fires[ahead]:
+                _prefetch_robot(ahead, x, pi, y, inbox_n, inbox, ps)
+                hinted += 1
+            ahead += 1
         if code == RANDOM:
             out_x[i] = uniform_open(rng)
         elif code == IRW:

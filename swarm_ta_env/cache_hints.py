@@ -17,17 +17,20 @@ from numba.extending import intrinsic
 
 @intrinsic
 def prefetch(typingctx: Any, arr: Any, idx: Any) -> Any:
-    """``prefetch(arr, i)`` in compiled code: a read hint for the 1-d array element arr[i]
-    (kept in every cache level). Compiled only; an out-of-range i is harmless (a hint never
-    faults)."""
-    if not isinstance(arr, types.Array) or arr.ndim != 1 or not isinstance(idx, types.Integer):
+    """``prefetch(arr, i)`` in compiled code: a read hint for arr[i] (the first element of
+    row i of an array of any rank), kept in every cache level. Compiled only; an
+    out-of-range i is harmless (a hint never faults)."""
+    if not isinstance(arr, types.Array) or not isinstance(idx, types.Integer):
         return None
     sig = types.void(arr, idx)
 
     def codegen(context: Any, builder: Any, signature: Any, args: Any) -> Any:
         aryty = signature.args[0]
         ary = context.make_array(aryty)(context, builder, args[0])
-        ptr = cgutils.get_item_pointer(context, builder, aryty, ary, [args[1]], wraparound=False)
+        first = context.cast(builder, args[1], signature.args[1], types.intp)
+        zero = context.get_constant(types.intp, 0)
+        ptr = cgutils.get_item_pointer(context, builder, aryty, ary,
+                                       [first] + [zero] * (aryty.ndim - 1), wraparound=False)
         i8p = ir.IntType(8).as_pointer()
         i32 = ir.IntType(32)
         fnty = ir.FunctionType(ir.VoidType(), [i8p, i32, i32, i32])

@@ -122,6 +122,35 @@ def clocks_par(r: Robots, p: Params, tick: int, fires: np.ndarray, rng: np.ndarr
     return count
 
 
+@njit(cache=True, inline="always", _nrt=False)
+def _deliver(i: int, receivers: np.ndarray, n: int, m: np.ndarray, count: np.ndarray,
+             sender: np.ndarray, msg: np.ndarray) -> int:
+    """Robot i's message ``m`` (x, Pi, y, rho) into the inboxes of ``receivers[:n]``, by the
+    serial broadcast's slot rule (overwrite its slot, else append, else drop); returns the
+    messages dropped."""
+    cap = sender.shape[1]
+    dropped = 0
+    for q in range(n):
+        j = receivers[q]
+        held = count[j]
+        slot = held
+        for u in range(held):
+            if sender[j, u] == i:
+                slot = u
+                break
+        if slot == held:
+            if held >= cap:
+                dropped += 1
+                continue
+            count[j] = held + 1
+            sender[j, slot] = i
+        msg[j, slot, L.M_X] = m[0]
+        msg[j, slot, L.M_PI] = m[1]
+        msg[j, slot, L.M_Y] = m[2]
+        msg[j, slot, L.M_RHO] = m[3]
+    return dropped
+
+
 _AHEAD = 16  # senders of prefetch distance (measured at N = 100,000: 15% off the step's time)
 
 
@@ -130,7 +159,9 @@ def measure_broadcast_par(s: EnvState, p: Params, land: Landscape, fire_idx: np.
                           bufs: np.ndarray) -> int:
     """Steps 4a + 4b (:func:`swarm_ta_env.comms.measure_broadcast_env`, "inbox" model, compiled
     landscape) for the ``nf`` firing robots ``fire_idx[:nf]``, in stripes of cell columns, one
-    per row of the int32[T, N] scratch ``bufs``; returns the messages dropped."""
+    per row of the int32[T, 3, N] scratch ``bufs``; returns the messages dropped. A sender's
+    messages are delivered after the next sender's gather, so that the receivers' inbox rows
+    (prefetched meanwhile) are in cache when written; deliveries keep the senders' order."""
     r, g, box, rng = s.robots, s.grid, s.inbox, s.rng
     genome, xbar_local, n_in_range, pi = r.genome, r.xbar_local, r.n_in_range, r.pi
     noise_f, noise_g, msg_y, msg_rho = r.noise_f, r.noise_g, r.msg_y, r.msg_rho
@@ -147,13 +178,17 @@ def measure_broadcast_par(s: EnvState, p: Params, land: Landscape, fire_idx: np.
     w = p.w
     ncx = p.ncx
     comm_r = p.comm_r
-    cap = sender.shape[1]
     n_stripes = bufs.shape[0]
     drops = np.zeros(n_stripes, dtype=np.int64)
     for t in prange(n_stripes):
         lo = (t * ncx) // n_stripes
         hi = ((t + 1) * ncx) // n_stripes  # this thread's cell columns: lo .. hi - 1
-        buf = bufs[t]
+        lists = bufs[t]  # [0]: the gather; [1], [2]: receivers of the last two senders
+        buf = lists[0]
+        prev_msg = np.empty(L.N_MSG)
+        prev = 0
+        prev_n = 0
+        held = 0  # senders of this stripe so far
         dropped = 0
         for a in range(nf):
             if a + _AHEAD < nf:  # the sender after next: its data lie scattered in memory
@@ -185,27 +220,30 @@ def measure_broadcast_par(s: EnvState, p: Params, land: Landscape, fire_idx: np.
                 last[i, L.M_Y] = yv
                 last[i, L.M_RHO] = rv
                 has_last[i] = True
+            cur = 1 + (held % 2)  # this sender's receivers in the stripe, hinted now,
+            nr = 0  # delivered after the next sender's gather (in sender order all the same)
             for q in range(k):
                 j = buf[q]
                 cj = cell_of[j] // ncx
                 if j == i or cj < lo or cj >= hi:
                     continue
-                m = count[j]
-                slot = m
-                for u in range(m):
-                    if sender[j, u] == i:
-                        slot = u
-                        break
-                if slot == m:
-                    if m >= cap:
-                        dropped += 1
-                        continue
-                    count[j] = m + 1
-                    sender[j, slot] = i
-                msg[j, slot, L.M_X] = gx
-                msg[j, slot, L.M_PI] = pv
-                msg[j, slot, L.M_Y] = yv
-                msg[j, slot, L.M_RHO] = rv
+                lists[cur, nr] = j
+                nr += 1
+                prefetch(count, j)
+                prefetch(sender, j)
+                prefetch(msg, j)
+            if held > 0:
+                dropped += _deliver(prev, lists[1 + ((held - 1) % 2)], prev_n, prev_msg, count,
+                                    sender, msg)
+            prev, prev_n = i, nr
+            prev_msg[0] = gx
+            prev_msg[1] = pv
+            prev_msg[2] = yv
+            prev_msg[3] = rv
+            held += 1
+        if held > 0:
+            dropped += _deliver(prev, lists[1 + ((held - 1) % 2)], prev_n, prev_msg, count,
+                                sender, msg)
         drops[t] = dropped
     return drops.sum()
 
@@ -213,8 +251,8 @@ def measure_broadcast_par(s: EnvState, p: Params, land: Landscape, fire_idx: np.
 class Scratch(NamedTuple):
     """Work arrays of the parallel tick (allocated once per call): ``need`` int8[N] (draws
     left by the motion steps), ``fire_idx`` int32[N] (the firing robots, in index order),
-    ``words`` uint64[N] (raw clock draws), ``bufs`` int32[T, N] (one gather buffer per
-    stripe)."""
+    ``words`` uint64[N] (raw clock draws), ``bufs`` int32[T, 3, N] (per stripe: a gather buffer
+    and the receivers of the last two senders)."""
 
     need: np.ndarray
     fire_idx: np.ndarray
@@ -225,7 +263,8 @@ class Scratch(NamedTuple):
 @njit(cache=True, _nrt=True)
 def _scratch(n: int, n_threads: int) -> Scratch:
     return Scratch(np.empty(n, dtype=np.int8), np.empty(n, dtype=np.int32),
-                   np.empty(n, dtype=np.uint64), np.empty((max(n_threads, 1), n), dtype=np.int32))
+                   np.empty(n, dtype=np.uint64),
+                   np.empty((max(n_threads, 1), 3, n), dtype=np.int32))
 
 
 @njit(cache=True, _nrt=True)
