@@ -67,6 +67,7 @@ CODES: dict[str, int] = {name: r.code for name, r in RULES.items()}
 DEFAULT_SIGMA_EXP: dict[str, float] = {name: r.sigma_exp for name, r in RULES.items()}
 PAPER_ALGORITHMS: tuple[str, ...] = tuple(name for name, r in RULES.items() if r.paper)
 MUTATIONS = ("truncated", "clip")
+_PREFETCH_AHEAD = 8  # firing robots; a decision reads a scattered inbox row and state
 
 # per-robot policy state ps[b, FIELD, n]
 PS_XPRIME = 0  # x'_n
@@ -118,18 +119,13 @@ def _walk_centre(i: int, x: np.ndarray, pi: np.ndarray, ps: np.ndarray) -> float
     return ps[PS_XPRIME, i]
 
 
-_PREFETCH_AHEAD = 8  # firing robots; a decision reads a scattered inbox row and state
-
-
 @njit(cache=True, inline="always", _nrt=False)
 def _prefetch_robot(j, x, pi, y, inbox_n, inbox, ps):
     """Ask the CPU to start loading what robot j's decision reads (a hint: no value changes)."""
-    prefetch(inbox, j)
-    prefetch(inbox[j], 2)
+    for a in (x, pi, y):
+        prefetch(a, j)
     prefetch(inbox_n, j)
-    prefetch(x, j)
-    prefetch(pi, j)
-    prefetch(y, j)
+    prefetch(inbox, j)
     for f in range(ps.shape[0]):
         prefetch(ps[f], j)
 
@@ -145,9 +141,7 @@ def act_env(prm: np.ndarray, fires: np.ndarray, x: np.ndarray, pi: np.ndarray, y
     clip = prm[PR_CLIP] != 0.0
     scale = prm[PR_AFFINITY]
     n = x.shape[0]
-    ahead = 0  # the firing robots up to here have had their data prefetched
-    hinted = 0
-    done = 0
+    ahead = hinted = done = 0  # robots scanned ahead, firing robots hinted, decided
     for i in range(n):
         out_x[i] = x[i]
         out_y[i] = y[i]

@@ -17,7 +17,8 @@ from numba.core import types
 
 from swarm_ta_env import layout as L
 from swarm_ta_env.kernels import apply_env, begin_tick_env, broadcast_env, end_tick_env, record_env, start_env
-from swarm_ta_env.parallel import begin_tick_par, run_ticks_par
+from swarm_ta_env.parallel import begin_tick_par
+from swarm_ta_env.pipeline import run_ticks_par
 from swarm_ta_env.state import BatchArrays, env_of, landscape_of, params_of
 from swarm_ta_env.ticks import policy_env, run_ticks
 

@@ -11,6 +11,13 @@ from numba import njit
 from swarm_ta_env.state import Grid, Params, Robots
 
 
+@njit(cache=True, inline="always", _nrt=False)
+def cell_index(p: Params, x: float, y: float) -> int:
+    """The grid cell of position (x, y) m, as :func:`build_grid` assigns it."""
+    ncx = p.ncx
+    return min(int(x / p.cell_w), ncx - 1) * ncx + min(int(y / p.cell_w), ncx - 1)
+
+
 @njit(cache=True, _nrt=False)
 def build_grid(r: Robots, p: Params, g: Grid) -> None:
     """Bucket robots into square cells of width >= max(comm, sense range) (counting sort;
@@ -18,15 +25,12 @@ def build_grid(r: Robots, p: Params, g: Grid) -> None:
     cell_start, cell_items, cell_of, cell_x, cell_y = g.start, g.items, g.cell_of, g.x, g.y
     px, py = r.pos_x, r.pos_y
     n = px.shape[0]
-    cw = p.cell_w
     ncx = p.ncx
     ncell = ncx * ncx
     for c in range(ncell + 1):
         cell_start[c] = 0
     for i in range(n):
-        cx = min(int(px[i] / cw), ncx - 1)
-        cy = min(int(py[i] / cw), ncx - 1)
-        c = cx * ncx + cy
+        c = cell_index(p, px[i], py[i])
         cell_of[i] = c
         cell_start[c + 1] += 1
     for c in range(ncell):
@@ -80,3 +84,112 @@ def gather(px: np.ndarray, py: np.ndarray, cell_x: np.ndarray, cell_y: np.ndarra
             b -= 1
         buf[b + 1] = v
     return k
+
+
+@njit(cache=True, _nrt=False)
+def update_grid(r: Robots, p: Params, g: Grid, movers: np.ndarray, old_cells: np.ndarray,
+                cells: np.ndarray, items2: np.ndarray) -> None:
+    """:func:`build_grid` for a grid that was built for the previous positions: the same
+    ``start``, ``items`` and ``cell_of``, bit for bit, from the few robots that changed cell
+    (at the paper's speed a robot crosses a 0.5 m cell about every 390 ticks), but NOT the
+    positions ``x``, ``y`` (:func:`copy_positions`). The unaffected runs of ``items`` are
+    copied whole; only the cells a robot left or entered are merged, keeping index order. Falls back to
+    :func:`build_grid` when many robots moved. Scratch: ``movers``, ``old_cells``, ``items2``
+    int32[N], ``cells`` int32[2 N]."""
+    cell_start, cell_items, cell_of = g.start, g.items, g.cell_of
+    px, py = r.pos_x, r.pos_y
+    n = cell_of.shape[0]
+    ncell = p.ncx * p.ncx
+    nm = 0
+    for i in range(n):  # movers in index order
+        c = cell_index(p, px[i], py[i])
+        if c != cell_of[i]:
+            movers[nm] = i
+            old_cells[nm] = cell_of[i]
+            cell_of[i] = c
+            nm += 1
+    if nm > n // 16:
+        build_grid(r, p, g)
+        return
+    if nm > 0:
+        _merge_movers(cell_start, cell_items, cell_of, movers, old_cells, cells, items2, nm, ncell)
+
+
+@njit(cache=True, _nrt=False)
+def copy_positions(r: Robots, g: Grid, lo: int, hi: int) -> None:
+    """The grid's positions in cell order, slots lo .. hi - 1 (the last step of
+    :func:`build_grid`)."""
+    px, py, items, cell_x, cell_y = r.pos_x, r.pos_y, g.items, g.x, g.y
+    for t in range(lo, hi):
+        i = items[t]
+        cell_x[t] = px[i]
+        cell_y[t] = py[i]
+
+
+@njit(cache=True, _nrt=False)
+def _merge_movers(cell_start: np.ndarray, cell_items: np.ndarray, cell_of: np.ndarray,
+                  movers: np.ndarray, old_cells: np.ndarray, cells: np.ndarray,
+                  items2: np.ndarray, nm: int, ncell: int) -> None:
+    """The new ``cell_start`` / ``cell_items`` after ``movers[:nm]`` (index order) left
+    ``old_cells[:nm]`` for ``cell_of[movers]``."""
+    for a in range(1, nm):  # movers by new cell, index order within a cell (stable)
+        v = movers[a]
+        cv = cell_of[v]
+        b = a - 1
+        while b >= 0 and cell_of[movers[b]] > cv:
+            movers[b + 1] = movers[b]
+            b -= 1
+        movers[b + 1] = v
+    na = 0  # the affected cells, ascending and distinct
+    for a in range(nm):
+        cells[na] = old_cells[a]
+        cells[na + 1] = cell_of[movers[a]]
+        na += 2
+    for a in range(1, na):
+        v = cells[a]
+        b = a - 1
+        while b >= 0 and cells[b] > v:
+            cells[b + 1] = cells[b]
+            b -= 1
+        cells[b + 1] = v
+    src = 0  # next unread slot of the old items
+    out = 0  # next slot of the new items
+    prev = 0  # first cell not yet renumbered
+    q = 0  # next mover (by new cell)
+    for a in range(na):
+        c = cells[a]
+        if a > 0 and c == cells[a - 1]:
+            continue
+        old_start = cell_start[c]
+        old_end = cell_start[c + 1]
+        shift = out - src
+        for u in range(src, old_start):  # the unaffected cells before c, moved whole
+            items2[u + shift] = cell_items[u]
+        for cc in range(prev, c):
+            cell_start[cc] += shift
+        out += old_start - src
+        cell_start[c] = out
+        t = old_start
+        while True:  # merge the stayers and the arrivals of c, by index
+            while t < old_end and cell_of[cell_items[t]] != c:
+                t += 1
+            has_old = t < old_end
+            has_new = q < nm and cell_of[movers[q]] == c
+            if not has_old and not has_new:
+                break
+            if has_new and (not has_old or movers[q] < cell_items[t]):
+                items2[out] = movers[q]
+                q += 1
+            else:
+                items2[out] = cell_items[t]
+                t += 1
+            out += 1
+        src = old_end
+        prev = c + 1
+    shift = out - src
+    for u in range(src, cell_items.shape[0]):
+        items2[u + shift] = cell_items[u]
+    for cc in range(prev, ncell + 1):
+        cell_start[cc] += shift
+    for u in range(cell_items.shape[0]):
+        cell_items[u] = items2[u]

@@ -29,12 +29,11 @@ How each step of the tick is split (N robots, T threads):
    motion steps of the next tick, which read nothing the policy writes and write nothing it
    reads (:func:`swarm_ta_env.ticks.register_policy` says what a policy may read);
 6. apply and record (L and xbar summed in index order: a parallel reduction would round
-   differently) serial, beside the next tick's motion draws and grid.
+   differently) serial, beside the next tick's motion draws and grid, which inside a run is
+   updated from the robots that changed cell (:func:`swarm_ta_env.grid.update_grid`).
 
-So in :func:`run_ticks_par` the work of tick k + 1 starts while tick k ends::
-
-    [policy(k) | motion steps(k + 1)]   [apply, record(k) | motion draws, grid(k + 1)]
-    clocks(k + 1)   measurement and messages(k + 1)
+:mod:`swarm_ta_env.pipeline` runs whole ticks with these steps, the next tick's work
+overlapping the end of the current one.
 
 Only the "inbox" message model with a compiled landscape runs step 4 in parallel; "snapshot"
 and Python landscapes use the serial step 4. These functions keep numba's reference counting
@@ -54,15 +53,14 @@ from swarm_ta_env import layout as L
 from swarm_ta_env.cache_hints import prefetch
 from swarm_ta_env.comms import measure_broadcast_env, measure_env
 from swarm_ta_env.grid import build_grid, gather
-from swarm_ta_env.kernels import NO_DRAW, apply_env, motion_arrays, motion_draw, motion_step, record_env
+from swarm_ta_env.kernels import NO_DRAW, motion_arrays, motion_draw, motion_step
 from swarm_ta_env.rng import next_u64, normal, uniform_of_word
 from swarm_ta_env.scenarios import mixture_value
 from swarm_ta_env.state import EnvState, Grid, Landscape, Params, Robots
-from swarm_ta_env.ticks import policy_act
 
 
 @njit(cache=True, _nrt=False)
-def _motion_steps(r: Robots, p: Params, g: Grid, tick: int, need: np.ndarray, lo: int,
+def motion_steps_range(r: Robots, p: Params, g: Grid, tick: int, need: np.ndarray, lo: int,
                   hi: int) -> None:
     """:func:`swarm_ta_env.kernels.motion_step` of robots lo .. hi - 1 (codes into ``need``)."""
     ra, ga = motion_arrays(r, g)
@@ -71,7 +69,7 @@ def _motion_steps(r: Robots, p: Params, g: Grid, tick: int, need: np.ndarray, lo
 
 
 @njit(cache=True, _nrt=False)
-def _motion_draws(r: Robots, p: Params, g: Grid, rng: np.ndarray, need: np.ndarray) -> None:
+def motion_draws_all(r: Robots, p: Params, g: Grid, rng: np.ndarray, need: np.ndarray) -> None:
     """The draws the steps left, in index order, from the environment's stream."""
     ra, _ = motion_arrays(r, g)
     for i in range(need.shape[0]):
@@ -87,8 +85,8 @@ def motion_par(r: Robots, p: Params, g: Grid, rng: np.ndarray, tick: int, need: 
     parallel chunks, then the draws in index order; ``need`` is int8[N] scratch."""
     n = need.shape[0]
     for t in prange(n_chunks):
-        _motion_steps(r, p, g, tick, need, (t * n) // n_chunks, ((t + 1) * n) // n_chunks)
-    _motion_draws(r, p, g, rng, need)
+        motion_steps_range(r, p, g, tick, need, (t * n) // n_chunks, ((t + 1) * n) // n_chunks)
+    motion_draws_all(r, p, g, rng, need)
 
 
 @njit(cache=True, parallel=True, _nrt=True)
@@ -252,31 +250,39 @@ class Scratch(NamedTuple):
     """Work arrays of the parallel tick (allocated once per call): ``need`` int8[N] (draws
     left by the motion steps), ``fire_idx`` int32[N] (the firing robots, in index order),
     ``words`` uint64[N] (raw clock draws), ``bufs`` int32[T, 3, N] (per stripe: a gather buffer
-    and the receivers of the last two senders)."""
+    and the receivers of the last two senders), and the grid update's ``movers``,
+    ``old_cells``, ``items2`` int32[N] and ``cells`` int32[2 N]
+    (:func:`swarm_ta_env.grid.update_grid`)."""
 
     need: np.ndarray
     fire_idx: np.ndarray
     words: np.ndarray
     bufs: np.ndarray
+    movers: np.ndarray
+    old_cells: np.ndarray
+    cells: np.ndarray
+    items2: np.ndarray
 
 
 @njit(cache=True, _nrt=True)
-def _scratch(n: int, n_threads: int) -> Scratch:
+def make_scratch(n: int, n_threads: int) -> Scratch:
     return Scratch(np.empty(n, dtype=np.int8), np.empty(n, dtype=np.int32),
                    np.empty(n, dtype=np.uint64),
-                   np.empty((max(n_threads, 1), 3, n), dtype=np.int32))
+                   np.empty((max(n_threads, 1), 3, n), dtype=np.int32),
+                   np.empty(n, dtype=np.int32), np.empty(n, dtype=np.int32),
+                   np.empty(2 * n, dtype=np.int32), np.empty(n, dtype=np.int32))
 
 
 @njit(cache=True, _nrt=True)
-def _begin(s: EnvState, p: Params, land: Landscape, tick: int, w: Scratch) -> int:
+def begin_steps(s: EnvState, p: Params, land: Landscape, tick: int, w: Scratch) -> int:
     """Steps 1-4 of tick ``tick``; returns the number of firing robots."""
     motion_par(s.robots, p, s.grid, s.rng, tick, w.need, w.bufs.shape[0])
     build_grid(s.robots, p, s.grid)
-    return _fire_and_measure(s, p, land, tick, w)
+    return fire_and_measure(s, p, land, tick, w)
 
 
 @njit(cache=True, _nrt=True)
-def _fire_and_measure(s: EnvState, p: Params, land: Landscape, tick: int, w: Scratch) -> int:
+def fire_and_measure(s: EnvState, p: Params, land: Landscape, tick: int, w: Scratch) -> int:
     """Steps 3-4 of tick ``tick``; returns the number of firing robots."""
     r = s.robots
     nf = clocks_par(r, p, tick, s.fires, s.rng, w.fire_idx, w.words)
@@ -294,91 +300,4 @@ def _fire_and_measure(s: EnvState, p: Params, land: Landscape, tick: int, w: Scr
 def begin_tick_par(s: EnvState, p: Params, land: Landscape, tick: int, n_threads: int) -> None:
     """Steps 1-4 of tick ``tick`` (:func:`swarm_ta_env.kernels.begin_tick_env`), in parallel
     (``n_threads``: numba's thread count, the number of stripes)."""
-    _begin(s, p, land, tick, _scratch(s.fires.shape[0], n_threads))
-
-
-@njit(cache=True, _nrt=False)
-def _overlap_task(t: int, pol: tuple, robots: Robots, fires: np.ndarray, rng: np.ndarray,
-                  grid: Grid, inbox: tuple, metrics: np.ndarray, series: np.ndarray,
-                  traj: np.ndarray, p: Params, tick: int, out: np.ndarray, need: np.ndarray,
-                  split: int, steps: bool) -> None:
-    """Task t of :func:`_decide_and_move`: 0 is the policy at tick ``tick`` then the motion
-    steps of robots split .. N - 1 for the next tick; 1 the steps of robots 0 .. split - 1.
-    (The environment comes in its parts: a parallel loop takes no nested records.)"""
-    s = EnvState(robots, fires, rng, grid, inbox, metrics, series, traj)
-    if t == 0:
-        policy_act(pol, s, tick, out)
-        if steps:
-            _motion_steps(s.robots, p, s.grid, tick + 1, need, split, need.shape[0])
-    elif steps:
-        _motion_steps(s.robots, p, s.grid, tick + 1, need, 0, split)
-
-
-@njit(cache=True, parallel=True, _nrt=True)
-def _decide_and_move(pol: tuple, robots: Robots, fires: np.ndarray, rng: np.ndarray, grid: Grid,
-                     inbox: tuple, metrics: np.ndarray, series: np.ndarray, traj: np.ndarray,
-                     p: Params, tick: int, out: np.ndarray, need: np.ndarray, split: int,
-                     steps: bool) -> None:
-    """The policy of tick ``tick`` beside the next tick's motion steps (two tasks, one per
-    thread): they touch disjoint fields (see :func:`swarm_ta_env.ticks.register_policy`), and
-    neither draws from the engine's stream. (The environment comes in its parts, as
-    arguments: numba's parallel loops cannot take a nested record.)"""
-    for t in prange(2):
-        _overlap_task(t, pol, robots, fires, rng, grid, inbox, metrics, series, traj, p, tick,
-                      out, need, split, steps)
-
-
-@njit(cache=True, _nrt=False)
-def _regrid_task(t: int, robots: Robots, fires: np.ndarray, rng: np.ndarray, grid: Grid,
-                 inbox: tuple, metrics: np.ndarray, series: np.ndarray, traj: np.ndarray,
-                 p: Params, land: Landscape, tick: int, new_x: np.ndarray, new_y: np.ndarray,
-                 new_rho: np.ndarray, need: np.ndarray, steps: bool) -> None:
-    """Task t of :func:`_record_and_regrid`: 0 applies the decisions of tick ``tick`` and
-    records it; 1 makes the next tick's motion draws and rebuilds the grid."""
-    s = EnvState(robots, fires, rng, grid, inbox, metrics, series, traj)
-    if t == 0:
-        apply_env(s, land, new_x, new_y, new_rho)
-        record_env(s, p, land, 0.0, tick + 1)
-    elif steps:
-        _motion_draws(robots, p, grid, rng, need)
-        build_grid(robots, p, grid)
-
-
-@njit(cache=True, parallel=True, _nrt=True)
-def _record_and_regrid(robots: Robots, fires: np.ndarray, rng: np.ndarray, grid: Grid,
-                       inbox: tuple, metrics: np.ndarray, series: np.ndarray, traj: np.ndarray,
-                       p: Params, land: Landscape, tick: int, new_x: np.ndarray,
-                       new_y: np.ndarray, new_rho: np.ndarray, need: np.ndarray,
-                       steps: bool) -> None:
-    """Apply + record of tick ``tick`` beside the next tick's motion draws and grid (two tasks):
-    the one writes genomes, messages, inbox counts and the record, the other motion fields,
-    the engine's stream and the grid."""
-    for t in prange(2):
-        _regrid_task(t, robots, fires, rng, grid, inbox, metrics, series, traj, p, land, tick,
-                     new_x, new_y, new_rho, need, steps)
-
-
-@njit(cache=True, _nrt=True)
-def run_ticks_par(s: EnvState, p: Params, land: Landscape, t0: int, t1: int, pol: tuple,
-                  out: np.ndarray, n_threads: int, decision_cost: float) -> None:
-    """:func:`swarm_ta_env.ticks.run_ticks` (compiled landscape) with the parallel steps, and
-    the policy of tick k run beside the motion steps of tick k + 1 (which read nothing the
-    policy writes, and write nothing it reads). ``decision_cost``: one decision's cost in
-    robot motion steps (:func:`swarm_ta_env.ticks.decision_cost`), which sets how many robots
-    the policy's thread also moves."""
-    n = s.fires.shape[0]
-    w = _scratch(n, n_threads)
-    ox, oy, orho = out[0], out[1], out[2]
-    if t0 >= t1:
-        return
-    r = s.robots
-    nf = _begin(s, p, land, t0, w)
-    for k in range(t0, t1):
-        steps = k + 1 < t1
-        split = min(max((n + int(nf * decision_cost)) // 2, n // 2), n)
-        _decide_and_move(pol, r, s.fires, s.rng, s.grid, s.inbox, s.metrics, s.series, s.traj, p,
-                         k, out, w.need, split, steps)
-        _record_and_regrid(r, s.fires, s.rng, s.grid, s.inbox, s.metrics, s.series, s.traj, p,
-                           land, k, ox, oy, orho, w.need, steps)
-        if steps:
-            nf = _fire_and_measure(s, p, land, k + 1, w)
+    begin_steps(s, p, land, tick, make_scratch(s.fires.shape[0], n_threads))

@@ -1,0 +1,129 @@
+"""Whole ticks of ONE large swarm on every thread (issue 12): the steps of
+:mod:`swarm_ta_env.parallel`, with the serial parts of a tick run beside parallel work of the
+next one. In :func:`run_ticks_par` tick k + 1 starts while tick k ends::
+
+    [policy(k) | motion steps(k + 1)]   [apply, record(k) | motion draws, grid(k + 1)]
+    positions in cell order(k + 1)   clocks(k + 1)   measurement and messages(k + 1)
+
+Each bracket is two tasks, one per thread, that touch disjoint fields and never draw from the
+same stream: the policy reads the robots' genome and message fields, the inbox and ``fires``
+(:func:`swarm_ta_env.ticks.register_policy`), the motion steps write the motion fields and read
+the grid's copy of the start-of-tick positions; apply and record write genomes, messages,
+inbox counts and the record, the motion draws and the grid update write the motion fields, the
+engine's stream and the grid. So every result equals the serial tick's, bit for bit.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numba import njit, prange
+
+from swarm_ta_env.grid import copy_positions, update_grid
+from swarm_ta_env.kernels import apply_env, record_env
+from swarm_ta_env.parallel import (
+    Scratch,
+    begin_steps,
+    fire_and_measure,
+    make_scratch,
+    motion_draws_all,
+    motion_steps_range,
+)
+from swarm_ta_env.state import EnvState, Grid, Landscape, Params, Robots
+from swarm_ta_env.ticks import policy_act
+
+
+@njit(cache=True, _nrt=False)
+def _overlap_task(t: int, pol: tuple, robots: Robots, fires: np.ndarray, rng: np.ndarray,
+                  grid: Grid, inbox: tuple, metrics: np.ndarray, series: np.ndarray,
+                  traj: np.ndarray, p: Params, tick: int, out: np.ndarray, w: Scratch,
+                  split: int, steps: bool) -> None:
+    """Task t of :func:`_decide_and_move`: 0 is the policy at tick ``tick`` then the motion
+    steps of robots split .. N - 1 for the next tick; 1 the steps of robots 0 .. split - 1.
+    (The environment comes in its parts: a parallel loop takes no nested records.)"""
+    s = EnvState(robots, fires, rng, grid, inbox, metrics, series, traj)
+    if t == 0:
+        policy_act(pol, s, tick, out)
+        if steps:
+            motion_steps_range(robots, p, grid, tick + 1, w.need, split, w.need.shape[0])
+    elif steps:
+        motion_steps_range(robots, p, grid, tick + 1, w.need, 0, split)
+
+
+@njit(cache=True, parallel=True, _nrt=True)
+def _decide_and_move(pol: tuple, robots: Robots, fires: np.ndarray, rng: np.ndarray, grid: Grid,
+                     inbox: tuple, metrics: np.ndarray, series: np.ndarray, traj: np.ndarray,
+                     p: Params, tick: int, out: np.ndarray, w: Scratch, split: int,
+                     steps: bool) -> None:
+    """The policy of tick ``tick`` beside the next tick's motion steps (two tasks, one per
+    thread): they touch disjoint fields (see :func:`swarm_ta_env.ticks.register_policy`), and
+    neither draws from the engine's stream. (The environment comes in its parts, as
+    arguments: numba's parallel loops cannot take a nested record.)"""
+    for t in prange(2):
+        _overlap_task(t, pol, robots, fires, rng, grid, inbox, metrics, series, traj, p, tick,
+                      out, w, split, steps)
+
+
+@njit(cache=True, parallel=True, _nrt=True)
+def _copy_positions_par(r: Robots, g: Grid, n_chunks: int) -> None:
+    """:func:`swarm_ta_env.grid.copy_positions` of every slot, in chunks."""
+    n = g.items.shape[0]
+    for t in prange(n_chunks):
+        copy_positions(r, g, (t * n) // n_chunks, ((t + 1) * n) // n_chunks)
+
+
+@njit(cache=True, _nrt=False)
+def _regrid_task(t: int, robots: Robots, fires: np.ndarray, rng: np.ndarray, grid: Grid,
+                 inbox: tuple, metrics: np.ndarray, series: np.ndarray, traj: np.ndarray,
+                 p: Params, land: Landscape, tick: int, new_x: np.ndarray, new_y: np.ndarray,
+                 new_rho: np.ndarray, w: Scratch, steps: bool) -> None:
+    """Task t of :func:`_record_and_regrid`: 0 applies the decisions of tick ``tick`` and
+    records it; 1 makes the next tick's motion draws and updates the grid (the previous tick
+    built it)."""
+    s = EnvState(robots, fires, rng, grid, inbox, metrics, series, traj)
+    if t == 0:
+        apply_env(s, land, new_x, new_y, new_rho)
+        record_env(s, p, land, 0.0, tick + 1)
+    elif steps:
+        motion_draws_all(robots, p, grid, rng, w.need)
+        update_grid(robots, p, grid, w.movers, w.old_cells, w.cells, w.items2)
+
+
+@njit(cache=True, parallel=True, _nrt=True)
+def _record_and_regrid(robots: Robots, fires: np.ndarray, rng: np.ndarray, grid: Grid,
+                       inbox: tuple, metrics: np.ndarray, series: np.ndarray, traj: np.ndarray,
+                       p: Params, land: Landscape, tick: int, new_x: np.ndarray,
+                       new_y: np.ndarray, new_rho: np.ndarray, w: Scratch,
+                       steps: bool) -> None:
+    """Apply + record of tick ``tick`` beside the next tick's motion draws and grid (two tasks):
+    the one writes genomes, messages, inbox counts and the record, the other motion fields,
+    the engine's stream and the grid."""
+    for t in prange(2):
+        _regrid_task(t, robots, fires, rng, grid, inbox, metrics, series, traj, p, land, tick,
+                     new_x, new_y, new_rho, w, steps)
+
+
+@njit(cache=True, _nrt=True)
+def run_ticks_par(s: EnvState, p: Params, land: Landscape, t0: int, t1: int, pol: tuple,
+                  out: np.ndarray, n_threads: int, decision_cost: float) -> None:
+    """:func:`swarm_ta_env.ticks.run_ticks` (compiled landscape) with the parallel steps, and
+    the policy of tick k run beside the motion steps of tick k + 1 (which read nothing the
+    policy writes, and write nothing it reads). ``decision_cost``: one decision's cost in
+    robot motion steps (:func:`swarm_ta_env.ticks.decision_cost`), which sets how many robots
+    the policy's thread also moves."""
+    n = s.fires.shape[0]
+    w = make_scratch(n, n_threads)
+    ox, oy, orho = out[0], out[1], out[2]
+    if t0 >= t1:
+        return
+    r = s.robots
+    nf = begin_steps(s, p, land, t0, w)
+    for k in range(t0, t1):
+        steps = k + 1 < t1
+        split = min(max((n + int(nf * decision_cost)) // 2, n // 2), n)
+        _decide_and_move(pol, r, s.fires, s.rng, s.grid, s.inbox, s.metrics, s.series, s.traj, p,
+                         k, out, w, split, steps)
+        _record_and_regrid(r, s.fires, s.rng, s.grid, s.inbox, s.metrics, s.series, s.traj, p,
+                           land, k, ox, oy, orho, w, steps)
+        if steps:
+            _copy_positions_par(r, s.grid, w.bufs.shape[0])
+            nf = fire_and_measure(s, p, land, k + 1, w)
