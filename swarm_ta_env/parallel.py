@@ -189,13 +189,16 @@ def measure_broadcast_par(s: EnvState, p: Params, land: Landscape, fire_idx: np.
         held = 0  # senders of this stripe so far
         dropped = 0
         for a in range(nf):
-            if a + _AHEAD < nf:  # the sender after next: its data lie scattered in memory
+            if a + 2 * _AHEAD < nf:  # senders to come: their data lie scattered in memory
+                prefetch(cell_of, fire_idx[a + 2 * _AHEAD])
+            if a + _AHEAD < nf:
                 nxt = fire_idx[a + _AHEAD]
-                prefetch(cell_of, nxt)
-                prefetch(px, nxt)
-                prefetch(py, nxt)
-                prefetch(genome, nxt)
-                prefetch(count, nxt)
+                cn = cell_of[nxt] // ncx
+                if lo - 1 <= cn <= hi:  # one this stripe will visit
+                    prefetch(px, nxt)
+                    prefetch(py, nxt)
+                    prefetch(genome, nxt)
+                    prefetch(count, nxt)
             i = fire_idx[a]
             cx = cell_of[i] // ncx
             if cx < lo - 1 or cx > hi:  # its 3 x 3 block misses the stripe
