@@ -153,3 +153,27 @@ def test_parallel_path_matches_reference_exactly(case):
     with _Threads(2):
         engine, _ = run_agreement(world, scenario, 0.5, seeds=[SEEDS[0]], intra_env_min_robots=0)
         assert engine.intra_env
+
+
+def test_when_one_environment_splits_over_the_threads():
+    big = WorldConfig(n_robots=2000, duration_s=0.1)
+    with _Threads(2):
+        assert SwarmEngine(big, "scenario1", 0.5, 1).intra_env  # default threshold: 2,000
+        assert not SwarmEngine(big, "scenario1", 0.5, 2).intra_env  # a batch: envs in parallel
+        assert not SwarmEngine(big, "scenario1", 0.5, 1, intra_env_min_robots=2001).intra_env
+        assert SwarmEngine(WorldConfig(n_robots=20), "scenario1", 0.5, 1,
+                           intra_env_min_robots=0).intra_env
+    with _Threads(1):
+        assert not SwarmEngine(big, "scenario1", 0.5, 1).intra_env
+    with pytest.raises(ValueError, match="intra_env_min_robots"):
+        SwarmEngine(big, "scenario1", 0.5, 1, intra_env_min_robots=-1)
+
+
+def test_decision_cost_is_registered_per_policy_class():
+    static = make_policy("static")
+    static.reset(1, 20, [0])
+    bi = make_policy("biobjective_ee")
+    bi.reset(1, 20, [0])
+    assert decision_cost(static.compiled()) == 0.0 < decision_cost(bi.compiled())
+    with pytest.raises(TypeError, match="not a registered compiled policy"):
+        decision_cost((np.zeros(3),))
