@@ -15,7 +15,7 @@ How each step of the tick is split (N robots, T threads):
    was no faster on this machine, 0.88 against 0.77 ms at N = 100,000).
 3. clocks: the countdowns in parallel; one serial pass takes the firing robots' raw words
    from the stream in index order and lists the robots (``fire_idx``); the Exp values are
-   made of those words in parallel.
+   made of those words in parallel (inside step 4's parallel loop, which does not read them).
 4. measurement and inbox delivery: the noise draws first, serially, per firing robot in index
    order (f then g, as the serial kernel draws them). The arena is then cut into T stripes of
    cell columns. Thread t walks the firing robots in index order; for each one whose 3 x 3
@@ -89,35 +89,64 @@ def motion_par(r: Robots, p: Params, g: Grid, rng: np.ndarray, tick: int, need: 
     motion_draws_all(r, p, g, rng, need)
 
 
-@njit(cache=True, parallel=True, _nrt=True)
-def clocks_par(r: Robots, p: Params, tick: int, fires: np.ndarray, rng: np.ndarray,
-               fire_idx: np.ndarray, words: np.ndarray) -> int:
-    """Step 3 (:func:`swarm_ta_env.kernels.clocks_env`): the firing robots, also listed in
-    index order in ``fire_idx[:count]``; returns count. The countdowns and the Exp values run
-    in parallel; only taking the raw words from the stream (``words``: uint64[N] scratch) is
-    serial, in index order."""
-    n = fires.shape[0]
+@njit(cache=True, _nrt=False)
+def countdown_range(r: Robots, p: Params, tick: int, fires: np.ndarray, lo: int, hi: int) -> None:
+    """Step 3 (:func:`swarm_ta_env.kernels.clocks_env`) for robots lo .. hi - 1 without the
+    draws: the async countdowns and ``fires`` (sync: every robot at the period's ticks)."""
     if p.sync:
         now = (tick % p.period_ticks) == 0
-        for i in prange(n):
+        for i in range(lo, hi):
             fires[i] = now
-            fire_idx[i] = i
-        return n if now else 0
+        return
     dt = p.dt
-    mean = p.loop_mean
     clock = r.clock
-    for i in prange(n):
+    for i in range(lo, hi):
         clock[i] -= dt
         fires[i] = clock[i] <= 0.0
+
+
+@njit(cache=True, _nrt=False)
+def clock_draws(p: Params, fires: np.ndarray, rng: np.ndarray, fire_idx: np.ndarray,
+                words: np.ndarray) -> int:
+    """The firing robots in index order into ``fire_idx``, and (async) one raw word each from
+    the stream into ``words``, in that order (the serial kernel's draws); returns how many."""
     count = 0
-    for i in range(n):  # the draws, in index order
+    for i in range(fires.shape[0]):
         if fires[i]:
-            words[count] = next_u64(rng)
+            if not p.sync:
+                words[count] = next_u64(rng)
             fire_idx[count] = i
             count += 1
-    for a in prange(count):  # exponential(rng, mean) of those words
-        clock[fire_idx[a]] += -mean * math.log(uniform_of_word(words[a]))
     return count
+
+
+@njit(cache=True, _nrt=False)
+def clock_values(clock: np.ndarray, p: Params, fire_idx: np.ndarray, words: np.ndarray, lo: int,
+                 hi: int) -> None:
+    """The Exp(loop_mean) increments of the clocks of firing robots fire_idx[lo:hi], made of
+    their words exactly as :func:`swarm_ta_env.rng.exponential` makes them of the stream
+    (async only)."""
+    if p.sync:
+        return
+    mean = p.loop_mean
+    for a in range(lo, hi):
+        clock[fire_idx[a]] += -mean * math.log(uniform_of_word(words[a]))
+
+
+@njit(cache=True, parallel=True, _nrt=True)
+def countdown_par(r: Robots, p: Params, tick: int, fires: np.ndarray, n_chunks: int) -> None:
+    """:func:`countdown_range` of every robot, in chunks."""
+    n = fires.shape[0]
+    for t in prange(n_chunks):
+        countdown_range(r, p, tick, fires, (t * n) // n_chunks, ((t + 1) * n) // n_chunks)
+
+
+@njit(cache=True, parallel=True, _nrt=True)
+def clock_values_par(r: Robots, p: Params, fire_idx: np.ndarray, words: np.ndarray, nf: int,
+                     n_chunks: int) -> None:
+    """:func:`clock_values` of the nf firing robots, in chunks."""
+    for t in prange(n_chunks):
+        clock_values(r.clock, p, fire_idx, words, (t * nf) // n_chunks, ((t + 1) * nf) // n_chunks)
 
 
 @njit(cache=True, inline="always", _nrt=False)
@@ -154,10 +183,12 @@ _AHEAD = 16  # senders of prefetch distance (measured at N = 100,000: 15% off th
 
 @njit(cache=True, parallel=True, _nrt=True)
 def measure_broadcast_par(s: EnvState, p: Params, land: Landscape, fire_idx: np.ndarray, nf: int,
-                          bufs: np.ndarray) -> int:
+                          bufs: np.ndarray, words: np.ndarray) -> int:
     """Steps 4a + 4b (:func:`swarm_ta_env.comms.measure_broadcast_env`, "inbox" model, compiled
     landscape) for the ``nf`` firing robots ``fire_idx[:nf]``, in stripes of cell columns, one
-    per row of the int32[T, 3, N] scratch ``bufs``; returns the messages dropped. A sender's
+    per row of the int32[T, 3, N] scratch ``bufs``; returns the messages dropped. Each thread
+    also adds the clock increments (:func:`clock_values`) of a share of the firing robots
+    (``words``: their raw draws), which nothing here reads. A sender's
     messages are delivered after the next sender's gather, so that the receivers' inbox rows
     (prefetched meanwhile) are in cache when written; deliveries keep the senders' order."""
     r, g, box, rng = s.robots, s.grid, s.inbox, s.rng
@@ -166,7 +197,7 @@ def measure_broadcast_par(s: EnvState, p: Params, land: Landscape, fire_idx: np.
     px, py, cs, ci, cell_of, grid_x, grid_y = (r.pos_x, r.pos_y, g.start, g.items, g.cell_of,
                                                  g.x, g.y)
     count, sender, msg, last, has_last = box.count, box.sender, box.msg, box.last, box.has_last
-    ftab, gtab = land.ftab, land.gtab
+    ftab, gtab, clock = land.ftab, land.gtab, r.clock
     noise = p.noise
     if noise > 0.0:  # the serial kernel's draws, in its order
         for a in range(nf):
@@ -181,6 +212,7 @@ def measure_broadcast_par(s: EnvState, p: Params, land: Landscape, fire_idx: np.
     for t in prange(n_stripes):
         lo = (t * ncx) // n_stripes
         hi = ((t + 1) * ncx) // n_stripes  # this thread's cell columns: lo .. hi - 1
+        clock_values(clock, p, fire_idx, words, (t * nf) // n_stripes, ((t + 1) * nf) // n_stripes)
         lists = bufs[t]  # [0]: the gather; [1], [2]: receivers of the last two senders
         buf = lists[0]
         prev_msg = np.empty(L.N_MSG)
@@ -281,18 +313,26 @@ def begin_steps(s: EnvState, p: Params, land: Landscape, tick: int, w: Scratch) 
     """Steps 1-4 of tick ``tick``; returns the number of firing robots."""
     motion_par(s.robots, p, s.grid, s.rng, tick, w.need, w.bufs.shape[0])
     build_grid(s.robots, p, s.grid)
-    return fire_and_measure(s, p, land, tick, w)
+    return fire_and_measure(s, p, land, tick, w, False)
 
 
 @njit(cache=True, _nrt=True)
-def fire_and_measure(s: EnvState, p: Params, land: Landscape, tick: int, w: Scratch) -> int:
-    """Steps 3-4 of tick ``tick``; returns the number of firing robots."""
+def fire_and_measure(s: EnvState, p: Params, land: Landscape, tick: int, w: Scratch,
+                     counted: bool) -> int:
+    """Steps 3-4 of tick ``tick`` (``counted``: the countdowns already ran); returns the
+    number of firing robots."""
     r = s.robots
-    nf = clocks_par(r, p, tick, s.fires, s.rng, w.fire_idx, w.words)
+    n_chunks = w.bufs.shape[0]
+    if not counted:
+        countdown_par(r, p, tick, s.fires, n_chunks)
+    nf = clock_draws(p, s.fires, s.rng, w.fire_idx, w.words)
     s.metrics[L.MT_LOOPS] += nf
     if land.compiled and not p.snapshot:
-        s.metrics[L.MT_OVERFLOW] += measure_broadcast_par(s, p, land, w.fire_idx, nf, w.bufs)
-    elif land.compiled:
+        s.metrics[L.MT_OVERFLOW] += measure_broadcast_par(s, p, land, w.fire_idx, nf, w.bufs,
+                                                          w.words)
+        return nf
+    clock_values_par(r, p, w.fire_idx, w.words, nf, n_chunks)
+    if land.compiled:
         s.metrics[L.MT_OVERFLOW] += measure_broadcast_env(s, p, land)
     else:
         measure_env(s, p, land)

@@ -3,7 +3,8 @@
 next one. In :func:`run_ticks_par` tick k + 1 starts while tick k ends::
 
     [policy(k) | motion steps(k + 1)]   [apply, record(k) | motion draws, grid(k + 1)]
-    positions in cell order(k + 1)   clocks(k + 1)   measurement and messages(k + 1)
+    [positions in cell order + clock countdowns(k + 1)]   clock draws(k + 1)
+    [measurement and messages + clock values(k + 1)]
 
 Each bracket is two tasks, one per thread, that touch disjoint fields and never draw from the
 same stream: the policy reads the robots' genome and message fields, the inbox and ``fires``
@@ -23,6 +24,7 @@ from swarm_ta_env.kernels import apply_env, record_env
 from swarm_ta_env.parallel import (
     Scratch,
     begin_steps,
+    countdown_range,
     fire_and_measure,
     make_scratch,
     motion_draws_all,
@@ -64,11 +66,17 @@ def _decide_and_move(pol: tuple, robots: Robots, fires: np.ndarray, rng: np.ndar
 
 
 @njit(cache=True, parallel=True, _nrt=True)
-def _copy_positions_par(r: Robots, g: Grid, n_chunks: int) -> None:
-    """:func:`swarm_ta_env.grid.copy_positions` of every slot, in chunks."""
+def _positions_and_countdown(r: Robots, g: Grid, p: Params, tick: int, fires: np.ndarray,
+                             n_chunks: int) -> None:
+    """The grid's positions in cell order (:func:`swarm_ta_env.grid.copy_positions`) and the
+    clocks' countdowns of tick ``tick`` (:func:`swarm_ta_env.parallel.countdown_range`), in
+    chunks: one parallel loop for two independent passes."""
     n = g.items.shape[0]
     for t in prange(n_chunks):
-        copy_positions(r, g, (t * n) // n_chunks, ((t + 1) * n) // n_chunks)
+        lo = (t * n) // n_chunks
+        hi = ((t + 1) * n) // n_chunks
+        copy_positions(r, g, lo, hi)
+        countdown_range(r, p, tick, fires, lo, hi)
 
 
 @njit(cache=True, _nrt=False)
@@ -125,5 +133,5 @@ def run_ticks_par(s: EnvState, p: Params, land: Landscape, t0: int, t1: int, pol
         _record_and_regrid(r, s.fires, s.rng, s.grid, s.inbox, s.metrics, s.series, s.traj, p,
                            land, k, ox, oy, orho, w, steps)
         if steps:
-            _copy_positions_par(r, s.grid, w.bufs.shape[0])
-            nf = fire_and_measure(s, p, land, k + 1, w)
+            _positions_and_countdown(r, s.grid, p, k + 1, s.fires, w.bufs.shape[0])
+            nf = fire_and_measure(s, p, land, k + 1, w, True)
