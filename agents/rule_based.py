@@ -68,6 +68,7 @@ DEFAULT_SIGMA_EXP: dict[str, float] = {name: r.sigma_exp for name, r in RULES.it
 PAPER_ALGORITHMS: tuple[str, ...] = tuple(name for name, r in RULES.items() if r.paper)
 MUTATIONS = ("truncated", "clip")
 _PREFETCH_AHEAD = 8  # firing robots; a decision reads a scattered inbox row and state
+_PREFETCH_MIN_N = 4096  # below, a swarm's arrays sit in cache and the hints only cost time
 
 # per-robot policy state ps[b, FIELD, n]
 PS_XPRIME = 0  # x'_n
@@ -124,8 +125,7 @@ def _prefetch_robot(j, x, pi, y, inbox_n, inbox, ps):
     """Ask the CPU to start loading what robot j's decision reads (a hint: no value changes)."""
     for a in (x, pi, y):
         prefetch(a, j)
-    prefetch(inbox_n, j)
-    prefetch(inbox, j)
+    prefetch(inbox_n, j), prefetch(inbox, j)
     for f in range(ps.shape[0]):
         prefetch(ps[f], j)
 
@@ -141,7 +141,8 @@ def act_env(prm: np.ndarray, fires: np.ndarray, x: np.ndarray, pi: np.ndarray, y
     clip = prm[PR_CLIP] != 0.0
     scale = prm[PR_AFFINITY]
     n = x.shape[0]
-    ahead = hinted = done = 0  # robots scanned ahead, firing robots hinted, decided
+    # robots scanned ahead for hints (n: none), firing robots hinted, firing robots decided
+    ahead, hinted, done = (0 if n >= _PREFETCH_MIN_N else n), 0, 0
     for i in range(n):
         out_x[i] = x[i]
         out_y[i] = y[i]
