@@ -56,27 +56,36 @@ def _broadcast_one(r: tuple, box: Inbox, buf: np.ndarray, i: int, k: int, delive
     has_last[i] = True
     if not deliver:
         return 0
-    cap = sender.shape[1]
     dropped = 0
     for a in range(k):
         j = buf[a]
-        if j == i:
-            continue
-        m = count[j]
-        slot = m
-        for q in range(m):
-            if sender[j, q] == i:
-                slot = q
-                break
-        if slot == m:
-            if m >= cap:
-                dropped += 1
-                continue
-            count[j] = m + 1
-            sender[j, slot] = i
-        for f in range(L.N_MSG):
-            msg[j, slot, f] = last[i, f]
+        if j != i:
+            dropped += deliver_to(count, sender, msg, j, i, last[i, L.M_X], last[i, L.M_PI],
+                                  last[i, L.M_Y], last[i, L.M_RHO])
     return dropped
+
+
+@njit(cache=True, inline="always", _nrt=False)
+def deliver_to(count: np.ndarray, sender: np.ndarray, msg: np.ndarray, j: int, i: int, x: float,
+               pi: float, y: float, rho: float) -> int:
+    """Sender i's message (x, Pi, y, rho) into robot j's inbox by the slot rule: overwrite i's
+    slot, else append, else (inbox full) drop; returns 1 if dropped, else 0."""
+    held = count[j]
+    slot = held
+    for q in range(held):
+        if sender[j, q] == i:
+            slot = q
+            break
+    if slot == held:
+        if held >= sender.shape[1]:
+            return 1
+        count[j] = held + 1
+        sender[j, slot] = i
+    msg[j, slot, L.M_X] = x
+    msg[j, slot, L.M_PI] = pi
+    msg[j, slot, L.M_Y] = y
+    msg[j, slot, L.M_RHO] = rho
+    return 0
 
 
 @njit(cache=True, inline="always", _nrt=False)

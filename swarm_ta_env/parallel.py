@@ -51,7 +51,7 @@ from numba import njit, prange
 
 from swarm_ta_env import layout as L
 from swarm_ta_env.cache_hints import prefetch
-from swarm_ta_env.comms import measure_broadcast_env, measure_env
+from swarm_ta_env.comms import deliver_to, measure_broadcast_env, measure_env
 from swarm_ta_env.grid import build_grid, gather
 from swarm_ta_env.kernels import NO_DRAW, motion_arrays, motion_draw, motion_step
 from swarm_ta_env.rng import next_u64, normal, uniform_of_word
@@ -152,29 +152,11 @@ def clock_values_par(r: Robots, p: Params, fire_idx: np.ndarray, words: np.ndarr
 @njit(cache=True, inline="always", _nrt=False)
 def _deliver(i: int, receivers: np.ndarray, n: int, m: np.ndarray, count: np.ndarray,
              sender: np.ndarray, msg: np.ndarray) -> int:
-    """Robot i's message ``m`` (x, Pi, y, rho) into the inboxes of ``receivers[:n]``, by the
-    serial broadcast's slot rule (overwrite its slot, else append, else drop); returns the
-    messages dropped."""
-    cap = sender.shape[1]
+    """Robot i's message ``m`` (x, Pi, y, rho) into the inboxes of ``receivers[:n]``
+    (:func:`swarm_ta_env.comms.deliver_to`); returns the messages dropped."""
     dropped = 0
     for q in range(n):
-        j = receivers[q]
-        held = count[j]
-        slot = held
-        for u in range(held):
-            if sender[j, u] == i:
-                slot = u
-                break
-        if slot == held:
-            if held >= cap:
-                dropped += 1
-                continue
-            count[j] = held + 1
-            sender[j, slot] = i
-        msg[j, slot, L.M_X] = m[0]
-        msg[j, slot, L.M_PI] = m[1]
-        msg[j, slot, L.M_Y] = m[2]
-        msg[j, slot, L.M_RHO] = m[3]
+        dropped += deliver_to(count, sender, msg, receivers[q], i, m[0], m[1], m[2], m[3])
     return dropped
 
 
