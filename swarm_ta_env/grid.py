@@ -18,6 +18,18 @@ def cell_index(p: Params, x: float, y: float) -> int:
     return min(int(x / p.cell_w), ncx - 1) * ncx + min(int(y / p.cell_w), ncx - 1)
 
 
+@njit(cache=True, inline="always", _nrt=False)
+def sort_ascending(a: np.ndarray, n: int) -> None:
+    """Sort a[:n] in place, ascending (insertion sort: the lists here are short)."""
+    for u in range(1, n):
+        v = a[u]
+        b = u - 1
+        while b >= 0 and a[b] > v:
+            a[b + 1] = a[b]
+            b -= 1
+        a[b + 1] = v
+
+
 @njit(cache=True, _nrt=False)
 def build_grid(r: Robots, p: Params, g: Grid) -> None:
     """Bucket robots into square cells of width >= max(comm, sense range) (counting sort;
@@ -76,13 +88,7 @@ def gather(px: np.ndarray, py: np.ndarray, cell_x: np.ndarray, cell_y: np.ndarra
             if dx * dx + dy * dy <= r2:
                 buf[k] = cell_items[t]
                 k += 1
-    for a in range(1, k):  # insertion sort: lists are short
-        v = buf[a]
-        b = a - 1
-        while b >= 0 and buf[b] > v:
-            buf[b + 1] = buf[b]
-            b -= 1
-        buf[b + 1] = v
+    sort_ascending(buf, k)
     return k
 
 
@@ -145,13 +151,7 @@ def _merge_movers(cell_start: np.ndarray, cell_items: np.ndarray, cell_of: np.nd
         cells[na] = old_cells[a]
         cells[na + 1] = cell_of[movers[a]]
         na += 2
-    for a in range(1, na):
-        v = cells[a]
-        b = a - 1
-        while b >= 0 and cells[b] > v:
-            cells[b + 1] = cells[b]
-            b -= 1
-        cells[b + 1] = v
+    sort_ascending(cells, na)
     src = 0  # next unread slot of the old items
     out = 0  # next slot of the new items
     prev = 0  # first cell not yet renumbered
