@@ -26,10 +26,7 @@ def _measure_one(r: tuple, p: Params, land: Landscape, rng: np.ndarray, buf: np.
     """Step 4a for firing robot i whose ``k`` robots in range (itself included) are in buf
     (``r``: the arrays of :func:`_measured`)."""
     genome, xbar_local, n_in_range, noise_f, noise_g, pi = r
-    total = 0.0
-    for a in range(k):
-        total += genome[buf[a]]
-    xbar = total / k
+    xbar = local_mean(genome, buf, k)
     xbar_local[i] = xbar
     n_in_range[i] = k
     noise = p.noise
@@ -37,10 +34,25 @@ def _measure_one(r: tuple, p: Params, land: Landscape, rng: np.ndarray, buf: np.
         noise_f[i] = normal(rng, 0.0, noise)
         noise_g[i] = normal(rng, 0.0, noise)
     if compiled:
-        w = p.w
-        fv = mixture_value(land.ftab, genome[i]) + noise_f[i]
-        gv = mixture_value(land.gtab, xbar) + noise_g[i]
-        pi[i] = (1.0 - w) * fv + w * gv
+        pi[i] = measured_pi(land, p.w, genome[i], xbar, noise_f[i], noise_g[i])
+
+
+@njit(cache=True, inline="always", _nrt=False)
+def local_mean(genome: np.ndarray, buf: np.ndarray, k: int) -> float:
+    """Mean genome of the k robots buf[:k], summed in that (index) order."""
+    total = 0.0
+    for a in range(k):
+        total += genome[buf[a]]
+    return total / k
+
+
+@njit(cache=True, inline="always", _nrt=False)
+def measured_pi(land: Landscape, w: float, x: float, xbar: float, noise_f: float,
+                noise_g: float) -> float:
+    """Pi = (1 - w) (f(x) + noise_f) + w (g(xbar) + noise_g) for a compiled landscape."""
+    fv = mixture_value(land.ftab, x) + noise_f
+    gv = mixture_value(land.gtab, xbar) + noise_g
+    return (1.0 - w) * fv + w * gv
 
 
 @njit(cache=True, inline="always", _nrt=False)

@@ -51,11 +51,10 @@ from numba import njit, prange
 
 from swarm_ta_env import layout as L
 from swarm_ta_env.cache_hints import prefetch
-from swarm_ta_env.comms import deliver_to, measure_broadcast_env, measure_env
+from swarm_ta_env.comms import deliver_to, local_mean, measure_broadcast_env, measure_env, measured_pi
 from swarm_ta_env.grid import build_grid, gather
 from swarm_ta_env.kernels import NO_DRAW, motion_arrays, motion_draw, motion_step
 from swarm_ta_env.rng import next_u64, normal, uniform_of_word
-from swarm_ta_env.scenarios import mixture_value
 from swarm_ta_env.state import EnvState, Grid, Landscape, Params, Robots
 
 
@@ -179,7 +178,7 @@ def measure_broadcast_par(s: EnvState, p: Params, land: Landscape, fire_idx: np.
     px, py, cs, ci, cell_of, grid_x, grid_y = (r.pos_x, r.pos_y, g.start, g.items, g.cell_of,
                                                  g.x, g.y)
     count, sender, msg, last, has_last = box.count, box.sender, box.msg, box.last, box.has_last
-    ftab, gtab, clock = land.ftab, land.gtab, r.clock
+    clock = r.clock
     noise = p.noise
     if noise > 0.0:  # the serial kernel's draws, in its order
         for a in range(nf):
@@ -218,13 +217,8 @@ def measure_broadcast_par(s: EnvState, p: Params, land: Landscape, fire_idx: np.
             if cx < lo - 1 or cx > hi:  # its 3 x 3 block misses the stripe
                 continue
             k = gather(px, py, grid_x, grid_y, p, cs, ci, i, comm_r, buf)
-            total = 0.0
-            for q in range(k):
-                total += genome[buf[q]]
-            xbar = total / k
-            fv = mixture_value(ftab, genome[i]) + noise_f[i]
-            gv = mixture_value(gtab, xbar) + noise_g[i]
-            pv = (1.0 - w) * fv + w * gv
+            xbar = local_mean(genome, buf, k)
+            pv = measured_pi(land, w, genome[i], xbar, noise_f[i], noise_g[i])
             gx, yv, rv = genome[i], msg_y[i], msg_rho[i]
             if lo <= cx < hi:  # the sender is this thread's
                 xbar_local[i] = xbar
