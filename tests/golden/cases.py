@@ -22,7 +22,10 @@ Arrays = list[tuple[str, np.ndarray]]
 SHORT = WorldConfig(duration_s=3.0)
 USER = Scenario("user_callable", f=GaussianMixture.of((0.2, 0.15, 1.0), (0.8, 0.1, 0.7)),
                 g=lambda xbar: 1.0 - (xbar - 0.4) ** 2)
-USER_BOTH = Scenario("user_both", f=lambda x: np.exp(-((x - 0.3) ** 2) / 0.02),
+# f and g use + - * / and abs only, which IEEE 754 rounds the same on every CPU: numpy's float64
+# exp is its own code on AVX-512 machines and libm's elsewhere, and the two differ in the last
+# bit, so a digest of Pi computed with np.exp would pin the machine, not this code
+USER_BOTH = Scenario("user_both", f=lambda x: 1.0 / (1.0 + ((x - 0.3) / 0.1) ** 2),
                      g=lambda xbar: 1.0 - np.abs(xbar - 0.6), noise_std=0.05)
 
 
