@@ -24,7 +24,7 @@ parent array where a view is expected, so tests call their ``py_func``.
 
 from __future__ import annotations
 
-from typing import NamedTuple
+from typing import Any, NamedTuple
 
 import numpy as np
 from numba import njit
@@ -185,24 +185,24 @@ class EngineState(BatchArrays):
                  ftab: np.ndarray, gtab: np.ndarray) -> EngineState:
         B, N, C = n_envs, world.n_robots, world.resolved_inbox_capacity
         return cls(
-            robots=np.zeros((B, L.N_FIELDS, N)),
-            fires=np.zeros((B, N), dtype=np.bool_),
-            rng=np.zeros((B, 4), dtype=np.uint64),
-            cell_start=np.zeros((B, ncell + 1), dtype=np.int32),
-            cell_items=np.zeros((B, N), dtype=np.int32),
-            cell_of=np.zeros((B, N), dtype=np.int32),
-            inbox_n=np.zeros((B, N), dtype=np.int32),
-            inbox_src=np.zeros((B, N, C), dtype=np.int32),
-            inbox_msg=np.zeros((B, N, C, L.N_MSG)),
-            last_bcast=np.zeros((B, N, L.N_MSG)),
-            has_bcast=np.zeros((B, N), dtype=np.bool_),
-            buf=np.zeros((B, N), dtype=np.int32),
-            cell_x=np.zeros((B, N)),
-            cell_y=np.zeros((B, N)),
-            metrics=np.zeros((B, L.N_METRICS)),
-            series=np.zeros((B, 4 if record_series else 1, n_cols)),
-            traj=np.zeros((B, n_cols if record_genomes else 0, N)),
-            ticks=np.zeros(B, dtype=np.int64),
+            robots=zeros_aligned((B, L.N_FIELDS, N)),
+            fires=zeros_aligned((B, N), dtype=np.bool_),
+            rng=zeros_aligned((B, 4), dtype=np.uint64),
+            cell_start=zeros_aligned((B, ncell + 1), dtype=np.int32),
+            cell_items=zeros_aligned((B, N), dtype=np.int32),
+            cell_of=zeros_aligned((B, N), dtype=np.int32),
+            inbox_n=zeros_aligned((B, N), dtype=np.int32),
+            inbox_src=zeros_aligned((B, N, C), dtype=np.int32),
+            inbox_msg=zeros_aligned((B, N, C, L.N_MSG)),
+            last_bcast=zeros_aligned((B, N, L.N_MSG)),
+            has_bcast=zeros_aligned((B, N), dtype=np.bool_),
+            buf=zeros_aligned((B, N), dtype=np.int32),
+            cell_x=zeros_aligned((B, N)),
+            cell_y=zeros_aligned((B, N)),
+            metrics=zeros_aligned((B, L.N_METRICS)),
+            series=zeros_aligned((B, 4 if record_series else 1, n_cols)),
+            traj=zeros_aligned((B, n_cols if record_genomes else 0, N)),
+            ticks=zeros_aligned(B, dtype=np.int64),
             params=np.ascontiguousarray(np.tile(params, (B, 1))),
             ftab=np.ascontiguousarray(np.tile(ftab, (B, 1, 1))),
             gtab=np.ascontiguousarray(np.tile(gtab, (B, 1, 1))),
@@ -211,6 +211,22 @@ class EngineState(BatchArrays):
     def arrays(self) -> tuple[np.ndarray, ...]:
         """The arrays in :class:`BatchArrays` order, as the kernels take them (``*arrays``)."""
         return tuple(self)
+
+
+CACHE_LINE = 64  # bytes
+
+
+def zeros_aligned(shape: int | tuple[int, ...], dtype: Any = np.float64) -> np.ndarray:
+    """``np.zeros(shape, dtype)`` whose first element starts a cache line (numpy aligns to 16
+    bytes). An inbox row of C slots of 32 bytes then starts a line whenever C is even, and no
+    slot straddles two lines: a delivery writes one line, not two (at N = 100,000 the inboxes
+    are 90 MB, so each of those lines is a trip to memory). An empty array holds no line and
+    may start anywhere."""
+    dt = np.dtype(dtype)
+    nbytes = int(np.prod(shape, dtype=np.int64)) * dt.itemsize
+    raw = np.zeros(nbytes + CACHE_LINE, dtype=np.uint8)
+    start = (-raw.ctypes.data) % CACHE_LINE
+    return raw[start:start + nbytes].view(dt).reshape(shape)
 
 
 def params_row(p: Params) -> np.ndarray:

@@ -42,3 +42,36 @@ def test_robot_names_are_views_of_the_layout_rows() -> None:
     r.pos_y[1] = -7.0  # a write through a name lands in the block
     assert block[L.POS_Y, 1] == -7.0
     assert [np.array_equal(getattr(r, name), block[i]) for i, name in enumerate(r._fields)] == [True] * 20
+
+
+def test_zeros_aligned_starts_a_cache_line_and_is_a_plain_zero_array() -> None:
+    from swarm_ta_env.state import CACHE_LINE, zeros_aligned
+
+    for shape, dtype in (((3, 5, 28, 4), np.float64), ((7,), np.int32), (9, np.bool_),
+                         ((2, 0, 4), np.float64), ((3, 1), np.uint64)):
+        a = zeros_aligned(shape, dtype)
+        want = np.zeros(shape, dtype)
+        assert a.shape == want.shape and a.dtype == want.dtype and not a.any()
+        assert a.size == 0 or a.ctypes.data % CACHE_LINE == 0  # an empty array holds no line
+        assert a.flags.c_contiguous and a.flags.writeable
+    # the arrays of two calls never overlap (each has its own buffer)
+    a, b = zeros_aligned((4, 4)), zeros_aligned((4, 4))
+    a[:] = 1.0
+    assert not b.any()
+
+
+def test_every_inbox_row_starts_a_cache_line_so_no_slot_straddles_two() -> None:
+    # a slot is 4 float64 (32 bytes); with an even capacity every robot's row starts a line
+    from swarm_ta_env import WorldConfig
+    from swarm_ta_env.state import CACHE_LINE
+
+    world = WorldConfig(n_robots=5, inbox_capacity=6)
+    st = EngineState.allocate(3, world, 4, 5, True, False, np.zeros(N_PARAMS), np.zeros((1, 3)),
+                              np.zeros((1, 3)))
+    for a in st.arrays()[:-3]:  # params and the landscape tables are copies of their inputs
+        assert a.size == 0 or a.ctypes.data % CACHE_LINE == 0
+    m = st.inbox_msg
+    assert m.shape[2] == 6
+    for b in range(3):
+        for i in range(5):
+            assert m[b, i].ctypes.data % CACHE_LINE == 0
