@@ -9,6 +9,10 @@ import pytest
 
 from benchmarks.throughput import ab
 
+# the comparison reads revisions out of git: outside a git checkout (an unpacked sdist) there is
+# nothing to compare with
+needs_git = pytest.mark.skipif(not (ab.REPO / ".git").exists(), reason="not a git checkout")
+
 
 def test_rename_imports_renames_the_packages_and_nothing_else() -> None:
     src = ("from swarm_ta_env.engine import SwarmEngine\n"
@@ -32,6 +36,7 @@ def test_rename_imports_renames_the_packages_and_nothing_else() -> None:
     ]
 
 
+@needs_git
 def test_export_revision_copies_both_packages_renamed(tmp_path) -> None:
     root, suffix = ab.export_revision("HEAD", cache=tmp_path)
     head = subprocess.run(["git", "-C", str(ab.REPO), "rev-parse", "HEAD"], capture_output=True,
@@ -48,11 +53,13 @@ def test_export_revision_copies_both_packages_renamed(tmp_path) -> None:
     assert marker.read_text().endswith("# touched\n")
 
 
+@needs_git
 def test_an_unknown_revision_is_named_in_the_error(tmp_path) -> None:
     with pytest.raises(ValueError, match="no-such-rev"):
         ab.export_revision("no-such-rev", cache=tmp_path)
 
 
+@needs_git
 @pytest.mark.slow
 def test_comparing_head_with_itself_ends_in_the_same_state(tmp_path, monkeypatch) -> None:
     # compiles the copy of HEAD once (about 30 s); the working tree of a clean clone is HEAD,
