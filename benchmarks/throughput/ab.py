@@ -85,10 +85,9 @@ def _runner(prefix: str, algorithm: str, n_robots: int, n_envs: int,
     eng = importlib.import_module(f"swarm_ta_env{prefix}.engine")
     reg = importlib.import_module(f"agents{prefix}.registry")
     world = cfg.WorldConfig.at_density(n_robots, duration_s=60.0)
-    if ticks > round(world.duration_s / world.dt_s):
-        raise ValueError(f"ticks must be at most {round(world.duration_s / world.dt_s)} "
-                         f"(a 60 s episode), got {ticks}")
     engine = eng.SwarmEngine(world, "scenario1", 0.5, n_envs)
+    if ticks > engine.n_ticks:
+        raise ValueError(f"ticks must be at most {engine.n_ticks} (a 60 s episode), got {ticks}")
     policy = reg.make_policy(algorithm)
     seeds = list(range(n_envs))
 
