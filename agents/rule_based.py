@@ -311,10 +311,7 @@ def _rule_act(pol, s, tick, out):
             pol.ps, pol.rng, out[0], out[1], out[2])
 
 
-# measured at N = 100,000: a decision of Algorithms 1-4 costs about nine robot motion steps
-# (inbox reads); the static policy decides nothing
-register_policy(RuleRecord, _rule_env, _rule_act,
-                lambda rec: 0.0 if int(rec.prm[PR_CODE]) == STATIC else 9.0)
+register_policy(RuleRecord, _rule_env, _rule_act)
 
 
 @njit(cache=True, parallel=True)

@@ -165,19 +165,18 @@ def begin_tick_one_par(b, compiled, n_threads, *arrays):
 
 
 @njit(cache=True, _nrt=False)
-def _run_par(arrays, b, pol, stop, out, n_threads, cost):
+def _run_par(arrays, b, pol, stop, out, n_threads):
     st = BatchArrays(*arrays)
     run_ticks_par(env_of(st, b), params_of(st.params[b]), landscape_of(st, b, True), st.ticks[b],
-                  stop, policy_env(pol, b), out[b], n_threads, cost)
+                  stop, policy_env(pol, b), out[b], n_threads)
     st.ticks[b] = max(st.ticks[b], stop)
 
 
 @njit(cache=True)
-def run_one_par(b, pol, stop, out, n_threads, cost, *arrays):
+def run_one_par(b, pol, stop, out, n_threads, *arrays):
     """:func:`run_batch` for environment ``b`` alone, its robots split over ``n_threads``
-    threads (:mod:`swarm_ta_env.parallel`; the same results); ``cost``: the policy's
-    :func:`swarm_ta_env.ticks.decision_cost`."""
-    _run_par(arrays, b, pol, stop, out, n_threads, cost)
+    threads (:mod:`swarm_ta_env.parallel`; the same results)."""
+    _run_par(arrays, b, pol, stop, out, n_threads)
 
 
 class Launcher:

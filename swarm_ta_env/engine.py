@@ -31,7 +31,6 @@ from swarm_ta_env.metrics import episode_metrics
 from swarm_ta_env.rng import seed_states
 from swarm_ta_env.scenarios import GaussianMixture, Scenario, make_scenario
 from swarm_ta_env.state import EngineState, Params, params_row
-from swarm_ta_env.ticks import decision_cost
 
 _EMPTY_TABLE = np.zeros((1, 3), dtype=np.float64)
 
@@ -214,8 +213,7 @@ class SwarmEngine:
             raise RuntimeError(f"cannot run from tick {self.tick} to {stop} (in a tick, not reset, "
                                f"or past the episode's {self.n_ticks} ticks)")
         if self.intra_env:
-            BK.run_one_par(0, policy, stop, self._out, numba.get_num_threads(),
-                           decision_cost(policy), *self._args)
+            BK.run_one_par(0, policy, stop, self._out, numba.get_num_threads(), *self._args)
         else:
             BK.run_batch(self._all, policy, stop, self._out, *self._args)
         self._tick = max(self._tick, stop)

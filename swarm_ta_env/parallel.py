@@ -263,7 +263,10 @@ class Scratch(NamedTuple):
     ``words`` uint64[N] (raw clock draws), ``bufs`` int32[T, 3, N] (per stripe: a gather buffer
     and the receivers of the last two senders), and the grid update's ``movers``,
     ``old_cells``, ``items2`` int32[N] and ``cells`` int32[2 N]
-    (:func:`swarm_ta_env.grid.update_grid`)."""
+    (:func:`swarm_ta_env.grid.update_grid`), and ``claim`` int64[8], the counter of the chunks
+    of motion steps that the threads hand out among themselves
+    (:func:`swarm_ta_env.pipeline.claim_motion_steps`; element 0, the rest pads it to a cache
+    line of its own)."""
 
     need: np.ndarray
     fire_idx: np.ndarray
@@ -273,6 +276,7 @@ class Scratch(NamedTuple):
     old_cells: np.ndarray
     cells: np.ndarray
     items2: np.ndarray
+    claim: np.ndarray
 
 
 @njit(cache=True, _nrt=True)
@@ -281,7 +285,8 @@ def make_scratch(n: int, n_threads: int) -> Scratch:
                    np.empty(n, dtype=np.uint64),
                    np.empty((max(n_threads, 1), 3, n), dtype=np.int32),
                    np.empty(n, dtype=np.int32), np.empty(n, dtype=np.int32),
-                   np.empty(2 * n, dtype=np.int32), np.empty(n, dtype=np.int32))
+                   np.empty(2 * n, dtype=np.int32), np.empty(n, dtype=np.int32),
+                   np.zeros(8, dtype=np.int64))
 
 
 @njit(cache=True, _nrt=True)

@@ -7,11 +7,13 @@ next one. In :func:`run_ticks_par` tick k + 1 starts while tick k ends::
     [measurement and messages + clock values(k + 1)]
 
 Each bracket is two tasks, one per thread, that touch disjoint fields and never draw from the
-same stream: the policy reads the robots' genome and message fields, the inbox and ``fires``
-(:func:`swarm_ta_env.ticks.register_policy`), the motion steps write the motion fields and read
-the grid's copy of the start-of-tick positions; apply and record write genomes, messages,
-inbox counts and the record, the motion draws and the grid update write the motion fields, the
-engine's stream and the grid. So every result equals the serial tick's, bit for bit.
+same stream (in the first, both threads claim chunks of the motion steps, the policy's thread
+once it is done: :func:`claim_motion_steps`): the policy reads the robots' genome and message
+fields, the inbox and ``fires`` (:func:`swarm_ta_env.ticks.register_policy`), the motion steps
+write the motion fields and read the grid's copy of the start-of-tick positions; apply and
+record write genomes, messages, inbox counts and the record, the motion draws and the grid
+update write the motion fields, the engine's stream and the grid. So every result equals the
+serial tick's, bit for bit.
 """
 
 from __future__ import annotations
@@ -19,6 +21,7 @@ from __future__ import annotations
 import numpy as np
 from numba import njit, prange
 
+from swarm_ta_env.atomics import fetch_add
 from swarm_ta_env.grid import copy_positions, update_grid
 from swarm_ta_env.kernels import apply_env, record_env
 from swarm_ta_env.parallel import (
@@ -33,36 +36,54 @@ from swarm_ta_env.parallel import (
 from swarm_ta_env.state import EnvState, Grid, Landscape, Params, Robots
 from swarm_ta_env.ticks import policy_act
 
+CHUNK = 2048  # robots per claimed chunk of motion steps at most: ~0.1 ms of work
+
+
+@njit(cache=True, _nrt=False)
+def claim_motion_steps(r: Robots, p: Params, g: Grid, tick: int, w: Scratch) -> None:
+    """Motion steps (:func:`swarm_ta_env.parallel.motion_steps_range`) of the chunks of robots
+    that this thread claims from ``w.claim[0]`` (chunk numbers handed out by
+    :func:`swarm_ta_env.atomics.fetch_add`; the caller zeroes it), until none is left: chunks
+    of :data:`CHUNK` robots, or N / 16 (at least 16) when that is smaller, so a small swarm
+    is still shared out. A robot's step writes only its own fields, so which thread steps
+    which chunk changes no value."""
+    n = w.need.shape[0]
+    size = min(CHUNK, max(n // 16, 16))
+    while True:
+        lo = fetch_add(w.claim, 0, 1) * size
+        if lo >= n:
+            return
+        motion_steps_range(r, p, g, tick, w.need, lo, min(lo + size, n))
+
 
 @njit(cache=True, _nrt=False)
 def _overlap_task(t: int, pol: tuple, robots: Robots, fires: np.ndarray, rng: np.ndarray,
                   grid: Grid, inbox: tuple, metrics: np.ndarray, series: np.ndarray,
                   traj: np.ndarray, p: Params, tick: int, out: np.ndarray, w: Scratch,
-                  split: int, steps: bool) -> None:
-    """Task t of :func:`_decide_and_move`: 0 is the policy at tick ``tick`` then the motion
-    steps of robots split .. N - 1 for the next tick; 1 the steps of robots 0 .. split - 1.
-    (The environment comes in its parts: a parallel loop takes no nested records.)"""
-    s = EnvState(robots, fires, rng, grid, inbox, metrics, series, traj)
+                  steps: bool) -> None:
+    """Task t of :func:`_decide_and_move`: 0 is the policy at tick ``tick``, then both tasks
+    claim chunks of the next tick's motion steps until all are done (so the thread that ran
+    the policy steps fewer robots, however long the policy took). (The environment comes in
+    its parts: a parallel loop takes no nested records.)"""
     if t == 0:
+        s = EnvState(robots, fires, rng, grid, inbox, metrics, series, traj)
         policy_act(pol, s, tick, out)
-        if steps:
-            motion_steps_range(robots, p, grid, tick + 1, w.need, split, w.need.shape[0])
-    elif steps:
-        motion_steps_range(robots, p, grid, tick + 1, w.need, 0, split)
+    if steps:
+        claim_motion_steps(robots, p, grid, tick + 1, w)
 
 
 @njit(cache=True, parallel=True, _nrt=True)
 def _decide_and_move(pol: tuple, robots: Robots, fires: np.ndarray, rng: np.ndarray, grid: Grid,
                      inbox: tuple, metrics: np.ndarray, series: np.ndarray, traj: np.ndarray,
-                     p: Params, tick: int, out: np.ndarray, w: Scratch, split: int,
-                     steps: bool) -> None:
+                     p: Params, tick: int, out: np.ndarray, w: Scratch, steps: bool) -> None:
     """The policy of tick ``tick`` beside the next tick's motion steps (two tasks, one per
     thread): they touch disjoint fields (see :func:`swarm_ta_env.ticks.register_policy`), and
     neither draws from the engine's stream. (The environment comes in its parts, as
     arguments: numba's parallel loops cannot take a nested record.)"""
+    w.claim[0] = 0
     for t in prange(2):
         _overlap_task(t, pol, robots, fires, rng, grid, inbox, metrics, series, traj, p, tick,
-                      out, w, split, steps)
+                      out, w, steps)
 
 
 @njit(cache=True, parallel=True, _nrt=True)
@@ -112,26 +133,23 @@ def _record_and_regrid(robots: Robots, fires: np.ndarray, rng: np.ndarray, grid:
 
 @njit(cache=True, _nrt=True)
 def run_ticks_par(s: EnvState, p: Params, land: Landscape, t0: int, t1: int, pol: tuple,
-                  out: np.ndarray, n_threads: int, decision_cost: float) -> None:
+                  out: np.ndarray, n_threads: int) -> None:
     """:func:`swarm_ta_env.ticks.run_ticks` (compiled landscape) with the parallel steps, and
     the policy of tick k run beside the motion steps of tick k + 1 (which read nothing the
-    policy writes, and write nothing it reads). ``decision_cost``: one decision's cost in
-    robot motion steps (:func:`swarm_ta_env.ticks.decision_cost`), which sets how many robots
-    the policy's thread also moves."""
+    policy writes, and write nothing it reads)."""
     n = s.fires.shape[0]
     w = make_scratch(n, n_threads)
     ox, oy, orho = out[0], out[1], out[2]
     if t0 >= t1:
         return
     r = s.robots
-    nf = begin_steps(s, p, land, t0, w)
+    begin_steps(s, p, land, t0, w)
     for k in range(t0, t1):
         steps = k + 1 < t1
-        split = min(max((n + int(nf * decision_cost)) // 2, n // 2), n)
         _decide_and_move(pol, r, s.fires, s.rng, s.grid, s.inbox, s.metrics, s.series, s.traj, p,
-                         k, out, w, split, steps)
+                         k, out, w, steps)
         _record_and_regrid(r, s.fires, s.rng, s.grid, s.inbox, s.metrics, s.series, s.traj, p,
                            land, k, ox, oy, orho, w, steps)
         if steps:
             _positions_and_countdown(r, s.grid, p, k + 1, s.fires, w.bufs.shape[0])
-            nf = fire_and_measure(s, p, land, k + 1, w, True)
+            fire_and_measure(s, p, land, k + 1, w, True)

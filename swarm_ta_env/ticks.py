@@ -37,11 +37,7 @@ def policy_act(pol: Any, s: EnvState, tick: int, out: np.ndarray) -> None:
     raise NotImplementedError("policy_act is compiled only")
 
 
-_DECISION_COSTS: dict[type, Callable[[Any], float]] = {}
-
-
-def register_policy(cls: type, env_view: Callable, act: Callable,
-                    decision_cost: Callable[[Any], float] | None = None) -> None:
+def register_policy(cls: type, env_view: Callable, act: Callable) -> None:
     """Make NamedTuple class ``cls`` a compiled policy: ``env_view(pol, b)`` returns
     environment b's policy record, ``act(pol_b, s, tick, out)`` fills out float64[3, N] with
     the new (x, y, rho) of environment state ``s`` at tick ``tick`` (only the firing robots'
@@ -53,10 +49,8 @@ def register_policy(cls: type, env_view: Callable, act: Callable,
     f_cache, xbar_local, n_in_range, noise_*), ``fires`` and the inbox, and its own record;
     it must not read the motion fields (positions, headings, timers, clocks) or the grid:
     a single large swarm (:mod:`swarm_ta_env.parallel`) moves its robots for the next tick
-    while the policy decides. ``decision_cost(pol)`` (Python; default 10) is the cost of one
-    firing robot's decision in units of one robot's motion step, which only balances that
-    overlap between threads: results never depend on it."""
-    _DECISION_COSTS[cls] = decision_cost if decision_cost is not None else (lambda _pol: 10.0)
+    while the policy decides (the other threads, and this one once the policy is done, share
+    out those motion steps in chunks: :func:`swarm_ta_env.pipeline.claim_motion_steps`)."""
 
     @overload(policy_env, jit_options={"_nrt": False})
     def _env(pol, b):
@@ -69,16 +63,6 @@ def register_policy(cls: type, env_view: Callable, act: Callable,
         if getattr(pol, "instance_class", None) is cls:
             return lambda pol, s, tick, out: act(pol, s, tick, out)
         return None
-
-
-def decision_cost(pol: Any) -> float:
-    """The registered cost of one decision of compiled policy ``pol`` (see
-    :func:`register_policy`), in robot motion steps."""
-    cost = _DECISION_COSTS.get(type(pol))
-    if cost is None:
-        raise TypeError(f"{type(pol).__name__} is not a registered compiled policy "
-                        "(see swarm_ta_env.ticks.register_policy)")
-    return float(cost(pol))
 
 
 class Actions(NamedTuple):
@@ -104,7 +88,7 @@ def _actions_act(pol: Actions, s: EnvState, tick: int, out: np.ndarray) -> None:
         out[2, i] = rho[i]
 
 
-register_policy(Actions, _actions_env, _actions_act, lambda _pol: 0.0)
+register_policy(Actions, _actions_env, _actions_act)
 
 
 @njit(cache=True, _nrt=False)

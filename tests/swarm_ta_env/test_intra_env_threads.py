@@ -19,7 +19,6 @@ from agents.registry import make_policy
 from swarm_ta_env import batch_kernels as BK
 from swarm_ta_env.config import WorldConfig
 from swarm_ta_env.engine import SwarmEngine
-from swarm_ta_env.ticks import decision_cost
 from tests.swarm_ta_env.test_engine import AGREEMENT_CASES, SEEDS, run_agreement
 
 WORLDS = {
@@ -98,8 +97,7 @@ def _fused_state(world: WorldConfig, algorithm: str, scenario: str, n_threads: i
     if n_threads is None:
         BK.run_batch(engine._all, rec, engine.n_ticks, engine._out, *engine.state.arrays())
     else:
-        BK.run_one_par(0, rec, engine.n_ticks, engine._out, n_threads, decision_cost(rec),
-                       *engine.state.arrays())
+        BK.run_one_par(0, rec, engine.n_ticks, engine._out, n_threads, *engine.state.arrays())
     return {**_state_arrays(engine), "policy_state": policy.state.copy(), "policy_rng": policy.rng.copy()}
 
 
@@ -167,13 +165,3 @@ def test_when_one_environment_splits_over_the_threads():
         assert not SwarmEngine(big, "scenario1", 0.5, 1).intra_env
     with pytest.raises(ValueError, match="intra_env_min_robots"):
         SwarmEngine(big, "scenario1", 0.5, 1, intra_env_min_robots=-1)
-
-
-def test_decision_cost_is_registered_per_policy_class():
-    static = make_policy("static")
-    static.reset(1, 20, [0])
-    bi = make_policy("biobjective_ee")
-    bi.reset(1, 20, [0])
-    assert decision_cost(static.compiled()) == 0.0 < decision_cost(bi.compiled())
-    with pytest.raises(TypeError, match="not a registered compiled policy"):
-        decision_cost((np.zeros(3),))
