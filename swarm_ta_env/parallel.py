@@ -57,6 +57,27 @@ from swarm_ta_env.kernels import NO_DRAW, motion_arrays, motion_draw, motion_ste
 from swarm_ta_env.rng import next_u64, normal, uniform_of_word
 from swarm_ta_env.state import EnvState, Grid, Landscape, Params, Robots
 
+_AHEAD = 16  # senders (robots) of prefetch distance (at N = 100,000: 15% off the measurement)
+
+
+@njit(cache=True, inline="always", _nrt=False)
+def _hint_block(c: int, ncx: int, cs: np.ndarray, ci: np.ndarray, grid_x: np.ndarray,
+                grid_y: np.ndarray, runs: bool) -> None:
+    """Cache hints for the gather of a robot in cell ``c``: the ``start`` entries of its
+    3 x 3 block's three columns or (``runs``, once those have arrived) the first slots of the
+    columns' runs of items and positions (what :func:`swarm_ta_env.grid.gather` reads, in
+    two dependent steps: starts, then runs)."""
+    cx = c // ncx
+    y0 = max(c - cx * ncx - 1, 0)
+    for gx in range(max(cx - 1, 0), min(cx + 2, ncx)):
+        if runs:
+            first = cs[gx * ncx + y0]
+            prefetch(ci, first)
+            prefetch(grid_x, first)
+            prefetch(grid_y, first)
+        else:
+            prefetch(cs, gx * ncx + y0)
+
 
 @njit(cache=True, _nrt=False)
 def motion_steps_range(r: Robots, p: Params, g: Grid, tick: int, need: np.ndarray, lo: int,
@@ -159,9 +180,6 @@ def _deliver(i: int, receivers: np.ndarray, n: int, m: np.ndarray, count: np.nda
     return dropped
 
 
-_AHEAD = 16  # senders of prefetch distance (measured at N = 100,000: 15% off the step's time)
-
-
 @njit(cache=True, parallel=True, _nrt=True)
 def measure_broadcast_par(s: EnvState, p: Params, land: Landscape, fire_idx: np.ndarray, nf: int,
                           bufs: np.ndarray, words: np.ndarray) -> int:
@@ -212,6 +230,11 @@ def measure_broadcast_par(s: EnvState, p: Params, land: Landscape, fire_idx: np.
                     prefetch(py, nxt)
                     prefetch(genome, nxt)
                     prefetch(count, nxt)
+                    _hint_block(cell_of[nxt], ncx, cs, ci, grid_x, grid_y, False)
+            if a + _AHEAD // 2 < nf:  # nearer ones: their block's starts have arrived
+                nxt = fire_idx[a + _AHEAD // 2]
+                if lo - 1 <= cell_of[nxt] // ncx <= hi:
+                    _hint_block(cell_of[nxt], ncx, cs, ci, grid_x, grid_y, True)
             i = fire_idx[a]
             cx = cell_of[i] // ncx
             if cx < lo - 1 or cx > hi:  # its 3 x 3 block misses the stripe
