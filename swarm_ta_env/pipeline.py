@@ -6,14 +6,14 @@ next one. In :func:`run_ticks_par` tick k + 1 starts while tick k ends::
     [positions in cell order + clock countdowns(k + 1)]   clock draws(k + 1)
     [measurement and messages + clock values(k + 1)]
 
-Each bracket is two tasks, one per thread, that touch disjoint fields and never draw from the
-same stream (in the first, both threads claim chunks of the motion steps, the policy's thread
-once it is done: :func:`claim_motion_steps`): the policy reads the robots' genome and message
-fields, the inbox and ``fires`` (:func:`swarm_ta_env.ticks.register_policy`), the motion steps
-write the motion fields and read the grid's copy of the start-of-tick positions; apply and
-record write genomes, messages, inbox counts and the record, the motion draws and the grid
-update write the motion fields, the engine's stream and the grid. So every result equals the
-serial tick's, bit for bit.
+Each bracket is one parallel section whose tasks touch disjoint fields and never draw from the
+same stream (in the first, task 0 runs the policy and every thread claims chunks of the motion
+steps, the policy's once it is done: :func:`claim_motion_steps`; the second is two tasks):
+the policy reads the robots' genome and message fields, the inbox and ``fires``
+(:func:`swarm_ta_env.ticks.register_policy`), the motion steps write the motion fields and read
+the grid's copy of the start-of-tick positions; apply and record write genomes, messages, inbox
+counts and the record, the motion draws and the grid update write the motion fields, the
+engine's stream and the grid. So every result equals the serial tick's, bit for bit.
 """
 
 from __future__ import annotations
@@ -61,8 +61,8 @@ def _overlap_task(t: int, pol: tuple, robots: Robots, fires: np.ndarray, rng: np
                   grid: Grid, inbox: tuple, metrics: np.ndarray, series: np.ndarray,
                   traj: np.ndarray, p: Params, tick: int, out: np.ndarray, w: Scratch,
                   steps: bool) -> None:
-    """Task t of :func:`_decide_and_move`: 0 is the policy at tick ``tick``, then both tasks
-    claim chunks of the next tick's motion steps until all are done (so the thread that ran
+    """Task t of :func:`_decide_and_move`: 0 is the policy at tick ``tick``, then every task
+    claims chunks of the next tick's motion steps until all are done (so the thread that ran
     the policy steps fewer robots, however long the policy took). (The environment comes in
     its parts: a parallel loop takes no nested records.)"""
     if t == 0:
@@ -76,12 +76,13 @@ def _overlap_task(t: int, pol: tuple, robots: Robots, fires: np.ndarray, rng: np
 def _decide_and_move(pol: tuple, robots: Robots, fires: np.ndarray, rng: np.ndarray, grid: Grid,
                      inbox: tuple, metrics: np.ndarray, series: np.ndarray, traj: np.ndarray,
                      p: Params, tick: int, out: np.ndarray, w: Scratch, steps: bool) -> None:
-    """The policy of tick ``tick`` beside the next tick's motion steps (two tasks, one per
-    thread): they touch disjoint fields (see :func:`swarm_ta_env.ticks.register_policy`), and
+    """The policy of tick ``tick`` beside the next tick's motion steps (one task per thread,
+    at least two: task 0 decides, then every task claims chunks of motion steps): they touch
+    disjoint fields (see :func:`swarm_ta_env.ticks.register_policy`), and
     neither draws from the engine's stream. (The environment comes in its parts, as
     arguments: numba's parallel loops cannot take a nested record.)"""
     w.claim[0] = 0
-    for t in prange(2):
+    for t in prange(max(w.bufs.shape[0], 2)):  # one task per thread: all claim motion steps
         _overlap_task(t, pol, robots, fires, rng, grid, inbox, metrics, series, traj, p, tick,
                       out, w, steps)
 
