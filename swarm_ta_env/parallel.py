@@ -288,8 +288,8 @@ class Scratch(NamedTuple):
     ``old_cells``, ``items2`` int32[N] and ``cells`` int32[2 N]
     (:func:`swarm_ta_env.grid.update_grid`), and ``claim`` int64[8], the counter of the chunks
     of motion steps that the threads hand out among themselves
-    (:func:`swarm_ta_env.pipeline.claim_motion_steps`; element 0, the rest pads it to a cache
-    line of its own)."""
+    (:func:`swarm_ta_env.pipeline.claim_motion_steps`; element 0; the other seven keep other
+    data off most of its cache line)."""
 
     need: np.ndarray
     fire_idx: np.ndarray
