@@ -31,6 +31,7 @@ from swarm_ta_env.metrics import episode_metrics
 from swarm_ta_env.rng import seed_states
 from swarm_ta_env.scenarios import GaussianMixture, Scenario, make_scenario
 from swarm_ta_env.state import EngineState, Params, params_row
+from swarm_ta_env.ticks import check_policy
 
 _EMPTY_TABLE = np.zeros((1, 3), dtype=np.float64)
 
@@ -205,6 +206,7 @@ class SwarmEngine:
         kernel, with a compiled policy: a NamedTuple registered by
         :func:`swarm_ta_env.ticks.register_policy` (e.g. ``ticks.Actions(x, y, rho)``).
         Needs a compiled landscape and no tick begun."""
+        check_policy(policy)
         stop = self.n_ticks if until is None else int(until)
         if not self.compiled:
             raise ValueError("run needs a scenario whose f and g are GaussianMixture objects")

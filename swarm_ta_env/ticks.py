@@ -37,6 +37,9 @@ def policy_act(pol: Any, s: EnvState, tick: int, out: np.ndarray) -> None:
     raise NotImplementedError("policy_act is compiled only")
 
 
+_REGISTERED: set[type] = set()
+
+
 def register_policy(cls: type, env_view: Callable, act: Callable) -> None:
     """Make NamedTuple class ``cls`` a compiled policy: ``env_view(pol, b)`` returns
     environment b's policy record, ``act(pol_b, s, tick, out)`` fills out float64[3, N] with
@@ -51,6 +54,7 @@ def register_policy(cls: type, env_view: Callable, act: Callable) -> None:
     a single large swarm (:mod:`swarm_ta_env.parallel`) moves its robots for the next tick
     while the policy decides (the other threads, and this one once the policy is done, share
     out those motion steps in chunks: :func:`swarm_ta_env.pipeline.claim_motion_steps`)."""
+    _REGISTERED.add(cls)
 
     @overload(policy_env, jit_options={"_nrt": False})
     def _env(pol, b):
@@ -63,6 +67,15 @@ def register_policy(cls: type, env_view: Callable, act: Callable) -> None:
         if getattr(pol, "instance_class", None) is cls:
             return lambda pol, s, tick, out: act(pol, s, tick, out)
         return None
+
+
+def check_policy(pol: Any) -> None:
+    """Raise TypeError unless ``pol`` is an instance of a class registered by
+    :func:`register_policy` (what :meth:`swarm_ta_env.SwarmEngine.run` accepts)."""
+    if type(pol) not in _REGISTERED:
+        raise TypeError(f"{type(pol).__name__} is not a registered compiled policy (see "
+                        "swarm_ta_env.ticks.register_policy; e.g. ticks.Actions(x, y, rho) or "
+                        "a rule-based policy's .compiled())")
 
 
 class Actions(NamedTuple):

@@ -165,3 +165,20 @@ def test_when_one_environment_splits_over_the_threads():
         assert not SwarmEngine(big, "scenario1", 0.5, 1).intra_env
     with pytest.raises(ValueError, match="intra_env_min_robots"):
         SwarmEngine(big, "scenario1", 0.5, 1, intra_env_min_robots=-1)
+
+
+def test_run_names_an_unregistered_policy_on_both_paths():
+    """A policy class nobody registered is refused by name before any kernel is typed, on the
+    batch path and on the one-large-swarm path alike; registered ones run."""
+    world = WorldConfig(n_robots=50, duration_s=0.05)
+    bi = make_policy("biobjective_ee")
+    with _Threads(2):
+        for n_envs, min_robots in ((2, 2000), (1, 0)):
+            engine = SwarmEngine(world, "scenario1", 0.5, n_envs, intra_env_min_robots=min_robots)
+            assert engine.intra_env == (n_envs == 1)
+            engine.reset(list(range(n_envs)))
+            with pytest.raises(TypeError, match="tuple is not a registered compiled policy"):
+                engine.run((np.zeros(3),))
+            bi.reset(n_envs, world.n_robots, list(range(n_envs)))
+            engine.run(bi.compiled())
+            assert engine.tick == engine.n_ticks
