@@ -110,6 +110,9 @@ def _notes(m: dict[str, Any]) -> str:
         parts.append(f"{m['ns_per_robot_tick']:.0f} ns/robot-tick")
     if m.get("state_gb", 0) >= 0.1:
         parts.append(f"state {m['state_gb']:.1f} GB")
+    if m.get("host_before") and m.get("host_after"):
+        parts.append(f"host python loop {m['host_before']['python_ms']:.0f}/"
+                     f"{m['host_after']['python_ms']:.0f} ms before/after")
     if "policy_fraction" in m:
         parts.append(f"policy {100 * m['policy_fraction']:.0f}% of time")
     if m.get("wall_s") and m.get("cpu_s") and math.isfinite(m["cpu_s"]) and m["unit"] != "s":
@@ -125,12 +128,19 @@ def _notes(m: dict[str, Any]) -> str:
 
 def format_table(results: dict[str, Any]) -> str:
     """The readable table of :func:`benchmarks.throughput.run_all` results."""
+    from benchmarks.throughput.harness import HOST_CHANGE_WARN, speed_change
+
     mach = results["machine"]
     head = (f"machine: {mach['cores']} cores ({mach['processor']}), numba {mach['numba']} with "
             f"{mach['numba_threads']} threads ({mach['numba_threading_layer']}), numpy {mach['numpy']}, "
             f"pettingzoo {mach['pettingzoo']}, python {mach['python']}; load average before/after "
             f"{mach['load_avg_before'][0]:.1f}/{mach['load_avg_1_5_15'][0]:.1f}"
             + (f"; peak RSS {mach['peak_rss_gb']:.1f} GB" if "peak_rss_gb" in mach else ""))
+    before, after = mach.get("host_before"), mach.get("host_after")
+    if before and after:
+        head += (f"\nhost speed before/after (benchmarks.throughput.host_speed): python loop "
+                 f"{before['python_ms']:.1f}/{after['python_ms']:.1f} ms, random read "
+                 f"{before['read_ns']:.1f}/{after['read_ns']:.1f} ns")
     cols = ("what", "B", "N", "rate", "unit", "wall s", "target", "met?", "notes")
     rows = []
     for m in results["measurements"]:
@@ -140,7 +150,7 @@ def format_table(results: dict[str, Any]) -> str:
         b, n = ("-" if v is None else str(v) for v in (m["B"], m["N"]))
         rows.append((m["what"], b, n, _num(m["rate"], m["unit"]), m["unit"], _num(m["wall_s"], "s"),
                      target, met, _notes(m)))
-    widths = [max(len(c), *(len(r[i]) for r in rows)) for i, c in enumerate(cols)]
+    widths = [max([len(c), *(len(r[i]) for r in rows)]) for i, c in enumerate(cols)]  # rows may be none
     right = {1, 2, 3, 5}
 
     def line(cells: tuple[str, ...]) -> str:
@@ -152,4 +162,9 @@ def format_table(results: dict[str, Any]) -> str:
     if mach["cores"] and busy > mach["cores"]:
         out += ["", f"warning: the load average ({busy:.1f}) exceeded the {mach['cores']} cores while "
                     "measuring; rates are lower than on an idle machine (see cpu/wall)."]
+    if before and after and speed_change(before, after) > HOST_CHANGE_WARN:
+        out += ["", f"warning: the host's speed changed by a factor {speed_change(before, after):.2f} "
+                    "between the probes before and after (a virtual machine's host busy with other "
+                    "work, which the load average does not show); rates from its slow spells are "
+                    "low. Compare code by alternating runs (python -m benchmarks.throughput.ab)."]
     return "\n".join(out)

@@ -36,7 +36,7 @@ from typing import Any
 from agents.registry import PAPER_ALGORITHMS
 from benchmarks.throughput.compile_probe import measure_compile
 from benchmarks.throughput.estimates import measure_experiment, reproduction_episodes
-from benchmarks.throughput.harness import machine_info, numba_threads, result_row
+from benchmarks.throughput.harness import host_speed, machine_info, numba_threads, result_row
 from benchmarks.throughput.marl import measure_marl
 from benchmarks.throughput.paths import (
     cost_ratios,
@@ -66,8 +66,8 @@ from swarm_ta_env.config import check_range
 __all__ = ["GRID_B", "GRID_N", "PAPER_ALGORITHMS", "PATHS", "QUICK_GRID_B", "QUICK_GRID_N",
            "TARGET_COST_RATIO_MAX", "TARGET_EE_N20_B1024", "TARGET_HELP_S_MAX", "TARGET_PETTINGZOO",
            "TARGET_REPRODUCTION_S_MAX", "TARGET_RUN_ONE_SEED_S_MAX", "TARGET_STATIC_N20_B1024",
-           "cost_ratios", "machine_info", "measure_compile", "measure_engine", "measure_experiment",
-           "measure_grid", "measure_kernel_load", "measure_marl", "measure_pettingzoo",
+           "cost_ratios", "host_speed", "machine_info", "measure_compile", "measure_engine",
+           "measure_experiment", "measure_grid", "measure_kernel_load", "measure_marl", "measure_pettingzoo",
            "measure_policy_cost", "measure_startup", "numba_threads", "reproduction_episodes",
            "result_row", "run_all", "run_scaling"]
 
@@ -92,6 +92,7 @@ def run_all(*, quick: bool = False, seconds: float | None = None, compile_cold: 
     compile_cold = (not quick) if compile_cold is None else compile_cold
     note = progress or (lambda _m: None)
     load_before = machine_info()["load_avg_1_5_15"]
+    host_before = host_speed()
     grid = measure_grid(QUICK_GRID_B if quick else GRID_B, QUICK_GRID_N if quick else GRID_N,
                         seconds=secs, progress=note)
     measurements = grid + cost_ratios(grid, 20, 200 if quick else 2000)
@@ -121,6 +122,7 @@ def run_all(*, quick: bool = False, seconds: float | None = None, compile_cold: 
     import resource
 
     peak_gb = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 2**20  # KiB on Linux
-    machine = {**machine_info(), "load_avg_before": load_before, "peak_rss_gb": round(peak_gb, 2)}
+    machine = {**machine_info(), "load_avg_before": load_before, "peak_rss_gb": round(peak_gb, 2),
+               "host_before": host_before, "host_after": host_speed()}
     return {"machine": machine, "measurements": measurements,
             "settings": {"quick": quick, "seconds_per_cell": secs, "compile_cold": compile_cold}}

@@ -1,9 +1,11 @@
-"""What every measurement shares: the result row, the machine description, numba threads."""
+"""What every measurement shares: the result row, the machine description, the host's speed
+right now, numba threads."""
 
 from __future__ import annotations
 
 import os
 import platform
+import time
 from collections.abc import Iterator
 from contextlib import contextmanager
 from typing import Any
@@ -42,6 +44,41 @@ def machine_info() -> dict[str, Any]:
             "numba_threading_layer": layer, "load_avg_1_5_15": [round(v, 2) for v in os.getloadavg()],
             "python": platform.python_version(), "numpy": np.__version__, "numba": numba.__version__,
             "pettingzoo": pettingzoo.__version__, "platform": platform.platform()}
+
+
+HOST_READ_MIB = 64  # the random-read probe's array: well beyond any cache of the machines we use
+HOST_CHANGE_WARN = 1.25  # a probe's best-of-n moves a few % between quiet runs; 25% is the host
+
+
+def host_speed(repeats: int = 7) -> dict[str, float]:
+    """How fast the host runs right now, to read the rates measured beside it. A load average
+    does not show a host that runs a virtual machine's cores slowly (on 2026-12-17 this
+    project's 2-core machine ran everything 2-3x slower all day at a load average below 1).
+
+    ``python_ms``: the best of ``repeats`` timings of ``sum(range(10**6))``, in ms (what
+    ``python -m timeit "sum(range(10**6))"`` reports); ``read_ns``: the best of 3 timings of
+    a random gather of 2**20 int64 values from a ``HOST_READ_MIB`` MiB array, in ns per value
+    (memory latency and bandwidth, what a large swarm's tick waits on)."""
+    check_range("repeats", repeats, 1, 1000, integer=True)
+    best = float("inf")
+    for _ in range(repeats):
+        t0 = time.perf_counter()
+        sum(range(10**6))
+        best = min(best, time.perf_counter() - t0)
+    values = np.arange(HOST_READ_MIB * 2**20 // 8, dtype=np.int64)
+    idx = np.random.default_rng(0).integers(0, values.size, 2**20)
+    read = float("inf")
+    for _ in range(3):
+        t0 = time.perf_counter()
+        values.take(idx).sum()
+        read = min(read, time.perf_counter() - t0)
+    return {"python_ms": round(best * 1e3, 2), "read_ns": round(read * 1e9 / idx.size, 2)}
+
+
+def speed_change(before: dict[str, float], after: dict[str, float]) -> float:
+    """The largest factor by which a :func:`host_speed` figure moved between two probes (1.0:
+    unchanged; 1.5: one of them is 50% slower or faster than the other)."""
+    return max(max(before[k], after[k]) / max(min(before[k], after[k]), 1e-12) for k in before)
 
 
 @contextmanager

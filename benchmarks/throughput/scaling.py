@@ -23,7 +23,7 @@ from typing import Any
 
 import numpy as np
 
-from benchmarks.throughput.harness import result_row
+from benchmarks.throughput.harness import host_speed, result_row
 from benchmarks.throughput.paths import measure_engine
 from swarm_ta_env.config import WorldConfig, check_range
 
@@ -94,9 +94,13 @@ def measure_cost_vs_n(robot_counts: tuple[int, ...] = SCALING_N, batch_sizes: tu
 def measure_real_time(n_robots: int = REAL_TIME_N, algorithm: str = "biobjective_ee", *,
                       seconds: float = 3.0, min_ticks: int = 5) -> dict[str, Any]:
     """One swarm of N robots on the fused path: simulated seconds per wall second (``rate``,
-    unit ``x real time``), plus its robot-ticks/s and ns per robot-tick."""
+    unit ``x real time``), plus its robot-ticks/s and ns per robot-tick, and the host's speed
+    just before and after (``host_before``, ``host_after``: :func:`host_speed`), which this
+    memory-bound row depends on most."""
+    before = host_speed()
     row = measure_engine(1, n_robots, path="fused", algorithm=algorithm, seconds=seconds,
                          min_ticks=min_ticks)
+    after = host_speed()
     dt = WorldConfig().dt_s
     factor = row["ticks"] * dt / row["wall_s"] if row["wall_s"] > 0 else math.inf
     target = TARGET_REAL_TIME_100K if n_robots == REAL_TIME_N else None
@@ -105,7 +109,8 @@ def measure_real_time(n_robots: int = REAL_TIME_N, algorithm: str = "biobjective
                       path="fused", B=1, N=n_robots, rate=factor, unit="x real time",
                       wall_s=row["wall_s"], cpu_s=row["cpu_s"], target=target, ticks=row["ticks"],
                       robot_ticks_per_s=row["rate"], ns_per_robot_tick=row["ns_per_robot_tick"],
-                      state_gb=row["state_gb"], first_call_s=row["first_call_s"], threads=row["threads"])
+                      state_gb=row["state_gb"], first_call_s=row["first_call_s"], threads=row["threads"],
+                      host_before=before, host_after=after)
 
 
 def run_scaling(*, quick: bool = False, seconds: float | None = None,

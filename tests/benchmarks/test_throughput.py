@@ -115,7 +115,8 @@ def test_cli_quick_json_prints_exactly_one_strict_json_object(capsys: pytest.Cap
 
     data = json.loads(out, parse_constant=no_nan)  # raises on any extra text around the object
     assert isinstance(data, dict) and set(JSON_KEYS) <= set(data)
-    for key in ("cores", "numba_threads", "numba", "numpy", "pettingzoo", "python", "load_avg_1_5_15"):
+    for key in ("cores", "numba_threads", "numba", "numpy", "pettingzoo", "python", "load_avg_1_5_15",
+                "host_before", "host_after"):
         assert key in data["machine"]
     assert data["settings"]["quick"] is True
     names = {m["name"] for m in data["measurements"]}
