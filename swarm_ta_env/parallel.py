@@ -254,11 +254,15 @@ def measure_broadcast_par(s: EnvState, p: Params, land: Landscape, fire_idx: np.
                 has_last[i] = True
             cur = 1 + (held % 2)  # this sender's receivers in the stripe, hinted now,
             nr = 0  # delivered after the next sender's gather (in sender order all the same)
+            inside = lo < cx < hi - 1  # its whole block is the stripe's: no receiver to test
             for q in range(k):
                 j = buf[q]
-                cj = cell_of[j] // ncx
-                if j == i or cj < lo or cj >= hi:
+                if j == i:
                     continue
+                if not inside:
+                    cj = cell_of[j] // ncx
+                    if cj < lo or cj >= hi:
+                        continue
                 lists[cur, nr] = j
                 nr += 1
                 prefetch(count, j)
