@@ -162,8 +162,9 @@ def format_table(results: dict[str, Any]) -> str:
     if mach["cores"] and busy > mach["cores"]:
         out += ["", f"warning: the load average ({busy:.1f}) exceeded the {mach['cores']} cores while "
                     "measuring; rates are lower than on an idle machine (see cpu/wall)."]
-    if before and after and speed_change(before, after) > HOST_CHANGE_WARN:
-        out += ["", f"warning: the host's speed changed by a factor {speed_change(before, after):.2f} "
+    change = speed_change(before, after) if before and after else 1.0
+    if change > HOST_CHANGE_WARN:
+        out += ["", f"warning: the host's speed changed by a factor {change:.2f} "
                     "between the probes before and after (a virtual machine's host busy with other "
                     "work, which the load average does not show); rates from its slow spells are "
                     "low. Compare code by alternating runs (python -m benchmarks.throughput.ab)."]
