@@ -37,13 +37,42 @@ def machine_info() -> dict[str, Any]:
         layer = None
     try:
         with open("/proc/cpuinfo") as fh:
-            cpu = next((ln.split(":", 1)[1].strip() for ln in fh if ln.startswith("model name")), "")
+            cpuinfo = fh.read()
     except OSError:
-        cpu = platform.processor()
+        cpuinfo = ""
+    try:
+        with open("/sys/devices/system/cpu/cpu0/cache/index3/size") as fh:
+            l3 = fh.read().strip()
+    except OSError:
+        l3 = None
+    cpu = cpu_description(cpuinfo, l3) or platform.processor()
     return {"cores": os.cpu_count(), "processor": cpu, "numba_threads": numba.get_num_threads(),
             "numba_threading_layer": layer, "load_avg_1_5_15": [round(v, 2) for v in os.getloadavg()],
             "python": platform.python_version(), "numpy": np.__version__, "numba": numba.__version__,
             "pettingzoo": pettingzoo.__version__, "platform": platform.platform()}
+
+
+def cpu_description(cpuinfo: str, l3: str | None = None) -> str:
+    """The first CPU of ``/proc/cpuinfo``'s text as "model name, family F model M, L3 size".
+    Virtual machines often report a bare "AMD EPYC": the family and model numbers and the L3
+    size (``l3``, as sysfs gives it, e.g. "8192K") tell two machine kinds apart (on 2026-12-18
+    this project's machine was a family-23 model-1 EPYC with 8 MiB of L3, and 2-3x slower
+    than the machine of the 15th). Empty if ``cpuinfo`` names no model."""
+    fields: dict[str, str] = {}
+    for line in cpuinfo.splitlines():
+        if not line.strip():
+            break  # the end of the first CPU's block
+        key, _, value = line.partition(":")
+        fields.setdefault(key.strip(), value.strip())
+    name = fields.get("model name", "")
+    if not name:
+        return ""
+    parts = [name]
+    if "cpu family" in fields and "model" in fields:
+        parts.append(f"family {fields['cpu family']} model {fields['model']}")
+    if l3:
+        parts.append(f"L3 {l3}")
+    return ", ".join(parts)
 
 
 HOST_READ_MIB = 64  # the random-read probe's array: well beyond any cache of the machines we use

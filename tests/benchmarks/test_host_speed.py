@@ -69,3 +69,27 @@ def test_real_time_row_carries_the_probes_around_its_own_run() -> None:
         assert r[key]["python_ms"] > 0 and r[key]["read_ns"] > 0
     row = format_table({"machine": MACHINE, "measurements": [r], "settings": {}})
     assert "host python loop" in row
+
+
+CPUINFO = """processor\t: 0
+vendor_id\t: AuthenticAMD
+cpu family\t: 23
+model\t\t: 1
+model name\t: AMD EPYC
+cache size\t: 512 KB
+
+processor\t: 1
+vendor_id\t: AuthenticAMD
+cpu family\t: 25
+model\t\t: 17
+model name\t: Other CPU
+"""
+
+
+def test_cpu_description_names_family_model_and_l3_of_the_first_cpu() -> None:
+    # a bare "AMD EPYC" names two machine kinds alike; family, model and L3 tell them apart,
+    # and only the first CPU's block is read (the second's numbers must not leak in)
+    assert H.cpu_description(CPUINFO, "8192K") == "AMD EPYC, family 23 model 1, L3 8192K"
+    assert H.cpu_description(CPUINFO) == "AMD EPYC, family 23 model 1"
+    assert H.cpu_description("model name\t: Some ARM core\n") == "Some ARM core"
+    assert H.cpu_description("processor\t: 0\nflags\t: fpu\n") == ""
