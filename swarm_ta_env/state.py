@@ -161,6 +161,12 @@ class BatchArrays(NamedTuple):
     gtab: np.ndarray  # float64[B, K, 3]
 
 
+SCRATCH_FIELDS = frozenset({"buf"})
+"""EngineState fields that hold no state: ``buf`` is the grid's gather scratch (the parallel path
+gathers into per-thread buffers), so what is left in it after a tick differs between two paths
+that give the same run. Two runs are the same run when every other field is equal."""
+
+
 class EngineState(BatchArrays):
     """All arrays of a batch (B environments, N robots, C inbox slots, T = ticks + 1): the
     :class:`BatchArrays` record itself (one list of names for Python and the kernels), with

@@ -101,13 +101,32 @@ def _runner(prefix: str, algorithm: str, n_robots: int, n_envs: int,
     return run, engine
 
 
+def state_differences(old: dict[str, np.ndarray],
+                      new: dict[str, np.ndarray]) -> dict[str, list[str]]:
+    """Two engine states (``EngineState._asdict()``) compared field by field, by name: the
+    fields whose values differ (``differ``; NaN equals NaN, a shape change differs), and those
+    only one version has (``only_old``, ``only_new``: a revision with another state layout,
+    e.g. before the grid kept a cell-ordered copy of the positions). The scratch fields
+    (:data:`swarm_ta_env.state.SCRATCH_FIELDS`) are left out: they hold no state, and the
+    serial and the parallel path leave different values in them."""
+    from swarm_ta_env.state import SCRATCH_FIELDS
+
+    common = [k for k in new if k in old and k not in SCRATCH_FIELDS]
+    differ = [k for k in common if old[k].shape != new[k].shape
+              or not np.array_equal(old[k], new[k], equal_nan=old[k].dtype.kind in "fc")]
+    return {"differ": differ,
+            "only_old": [k for k in old if k not in new and k not in SCRATCH_FIELDS],
+            "only_new": [k for k in new if k not in old and k not in SCRATCH_FIELDS]}
+
+
 def compare(rev: str = "HEAD", *, algorithm: str = "biobjective_ee", n_robots: int = 100_000,
             n_envs: int = 1, ticks: int = 150, runs: int = 12,
             progress: Callable[[str], None] | None = None) -> dict[str, Any]:
     """Time the working tree's code (new) against revision ``rev`` (old), alternating run by
     run in this process. Returns the median ratio new / old of paired run times (< 1: new is
     faster), both medians and minima in ms per tick, and whether the two final states are
-    equal bit for bit."""
+    equal bit for bit in every field both versions have (:func:`state_differences`, whose
+    lists it includes)."""
     check_range("runs", runs, 2, integer=True)
     check_range("ticks", ticks, 1, integer=True)
     root, suffix = export_revision(rev)
@@ -125,15 +144,14 @@ def compare(rev: str = "HEAD", *, algorithm: str = "biobjective_ee", n_robots: i
             times[name].append(fn())
         note(f"run {r + 1}/{runs}")
     ratios = [a / b for a, b in zip(times["new"], times["old"], strict=True)]
-    same = all(np.array_equal(a, b) for a, b in zip(old_engine.state.arrays(),
-                                                     new_engine.state.arrays(), strict=True))
+    diff = state_differences(old_engine.state._asdict(), new_engine.state._asdict())
     ms = {k: [t / ticks * 1e3 for t in v] for k, v in times.items()}
     return {"revision": suffix, "algorithm": algorithm, "N": n_robots, "B": n_envs,
             "ticks": ticks, "runs": runs, "ratio_new_old": statistics.median(ratios),
             "ratio_spread": (min(ratios), max(ratios)),
             "old_ms_per_tick": (statistics.median(ms["old"]), min(ms["old"])),
             "new_ms_per_tick": (statistics.median(ms["new"]), min(ms["new"])),
-            "identical_state": bool(same)}
+            "identical_state": not diff["differ"], **diff}
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -160,7 +178,10 @@ def main(argv: list[str] | None = None) -> int:
     print(f"new (working tree): median {nm:.3f} ms/tick, min {nmin:.3f}")
     print(f"median time ratio new / old: {res['ratio_new_old']:.3f} (pairs {lo:.3f}-{hi:.3f})")
     print("final states identical, bit for bit" if res["identical_state"]
-          else "FINAL STATES DIFFER: the change alters results")
+          else "FINAL STATES DIFFER in " + ", ".join(res["differ"]) + ": the change alters results")
+    for side, name in (("only_old", "the revision"), ("only_new", "the working tree")):
+        if res[side]:
+            print(f"fields only {name} has (not compared): {', '.join(res[side])}")
     return 0
 
 

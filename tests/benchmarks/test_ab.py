@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import subprocess
 
+import numpy as np
 import pytest
 
 from benchmarks.throughput import ab
@@ -70,3 +71,19 @@ def test_comparing_head_with_itself_ends_in_the_same_state(tmp_path, monkeypatch
     assert res["runs"] == 2 and res["ratio_new_old"] > 0
     lo, hi = res["ratio_spread"]
     assert lo <= res["ratio_new_old"] <= hi
+
+
+def test_state_differences_compares_by_name_and_skips_scratch() -> None:
+    # hand-built states: the new version gained a field before "metrics" (so a comparison by
+    # position would pair "metrics" with "cell_x"), and the scratch differs, as it does between
+    # the serial and the parallel path of one run
+    old = {"robots": np.arange(6.0), "buf": np.zeros(3, np.int32), "metrics": np.array([1.0, np.nan])}
+    new = {"robots": np.arange(6.0), "buf": np.ones(3, np.int32), "cell_x": np.zeros(2),
+           "metrics": np.array([1.0, np.nan])}
+    assert ab.state_differences(old, new) == {"differ": [], "only_old": [], "only_new": ["cell_x"]}
+    # one changed bit, or a changed shape, is a difference and is named
+    bumped = dict(new, robots=np.nextafter(np.arange(6.0), 7.0))
+    assert ab.state_differences(old, bumped)["differ"] == ["robots"]
+    reshaped = dict(new, metrics=np.array([1.0, np.nan, 0.0]))
+    assert ab.state_differences(old, reshaped)["differ"] == ["metrics"]
+    assert ab.state_differences(new, old)["only_old"] == ["cell_x"]

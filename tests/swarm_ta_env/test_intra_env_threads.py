@@ -19,13 +19,13 @@ from agents.registry import make_policy
 from swarm_ta_env import batch_kernels as BK
 from swarm_ta_env.config import WorldConfig
 from swarm_ta_env.engine import SwarmEngine
+from swarm_ta_env.state import SCRATCH_FIELDS
 from tests.swarm_ta_env.test_engine import AGREEMENT_CASES, SEEDS, run_agreement
 
 WORLDS = {
     "dense": WorldConfig(n_robots=2000, arena_side_m=3.0, duration_s=0.3),
     "paper_density": WorldConfig.at_density(2000, duration_s=0.5),
 }
-SCRATCH = {"buf"}
 
 pytestmark = pytest.mark.skipif(numba.config.NUMBA_NUM_THREADS < 2,
                                 reason="numba was started with a single thread")
@@ -46,7 +46,7 @@ class _Threads:
 
 
 def _state_arrays(engine: SwarmEngine) -> dict[str, np.ndarray]:
-    return {k: np.array(a, copy=True) for k, a in engine.state._asdict().items() if k not in SCRATCH}
+    return {k: np.array(a, copy=True) for k, a in engine.state._asdict().items() if k not in SCRATCH_FIELDS}
 
 
 def _assert_same(a: dict[str, np.ndarray], b: dict[str, np.ndarray], where: str) -> None:
