@@ -111,12 +111,11 @@ def state_differences(old: dict[str, np.ndarray],
     serial and the parallel path leave different values in them."""
     from swarm_ta_env.state import SCRATCH_FIELDS
 
-    common = [k for k in new if k in old and k not in SCRATCH_FIELDS]
-    differ = [k for k in common if old[k].shape != new[k].shape
-              or not np.array_equal(old[k], new[k], equal_nan=old[k].dtype.kind in "fc")]
-    return {"differ": differ,
-            "only_old": [k for k in old if k not in new and k not in SCRATCH_FIELDS],
-            "only_new": [k for k in new if k not in old and k not in SCRATCH_FIELDS]}
+    old, new = ({k: v for k, v in d.items() if k not in SCRATCH_FIELDS} for d in (old, new))
+    differ = [k for k in new if k in old and (old[k].shape != new[k].shape or not np.array_equal(
+        old[k], new[k], equal_nan=old[k].dtype.kind in "fc"))]
+    return {"differ": differ, "only_old": [k for k in old if k not in new],
+            "only_new": [k for k in new if k not in old]}
 
 
 def compare(rev: str = "HEAD", *, algorithm: str = "biobjective_ee", n_robots: int = 100_000,

@@ -63,7 +63,7 @@ def cpu_description(cpuinfo: str, l3: str | None = None) -> str:
         if not line.strip():
             break  # the end of the first CPU's block
         key, _, value = line.partition(":")
-        fields.setdefault(key.strip(), value.strip())
+        fields[key.strip()] = value.strip()
     name = fields.get("model name", "")
     if not name:
         return ""
