@@ -12,6 +12,11 @@ robot-tick should not grow with N (uniform neighbour grid). Rows are those of
   split into what grows with N and the fixed part (the neighbour grid's cells);
 - ``real_time/{algorithm}/N{N}``: one swarm, rate in simulated seconds per wall second
   (``x real time``; target 2 for 100,000 robots, issue 12);
+- ``real_time_ceiling/{algorithm}/N{N}``: the most that row could read on this host if no
+  robot ever waited on memory and the threads shared the work perfectly: the cost per
+  robot-tick of a swarm small enough to stay in cache (:data:`CEILING_N` robots, one thread)
+  spread over every thread (:func:`measure_real_time_ceiling`), so a row short of its target
+  says whether the host's cores or the engine are short;
 - ``N = 1,000,000``: the same, at one million robots.
 """
 
@@ -33,6 +38,7 @@ SCALING_B = (1, 1024)
 REAL_TIME_N = 100_000
 MILLION = 1_000_000
 TARGET_REAL_TIME_100K = 2.0  # one swarm of 100,000 robots >= 2x real time (issue 12)
+CEILING_N = 2000  # robots of the in-cache swarm of the ceiling: ~2.5 MB of state, < any L3 here
 MEMORY_BUDGET_BYTES = 4 * 2**30  # largest B x N state a scaling cell may allocate
 
 
@@ -113,11 +119,38 @@ def measure_real_time(n_robots: int = REAL_TIME_N, algorithm: str = "biobjective
                       host_before=before, host_after=after)
 
 
+def measure_real_time_ceiling(n_robots: int = REAL_TIME_N, algorithm: str = "biobjective_ee", *,
+                              small_n: int = CEILING_N, seconds: float = 3.0,
+                              min_ticks: int = 5) -> dict[str, Any]:
+    """The real-time factor one swarm of N = ``n_robots`` robots would reach on this host with
+    no cache miss and perfect sharing over the T numba threads: the fused path's ns per
+    robot-tick for one swarm of ``small_n`` robots (whose state stays in cache) on ONE thread,
+    times N / T, against the tick's dt (``rate``, unit ``x real time``; ``ns_per_robot_tick``
+    is that one-thread in-cache cost). An upper bound: a larger swarm's robots wait on memory,
+    and threads never split a tick's serial parts."""
+    import numba
+
+    check_range("n_robots", n_robots, 1, integer=True)
+    check_range("small_n", small_n, 1, integer=True)
+    threads = numba.get_num_threads()
+    row = measure_engine(1, small_n, path="fused", algorithm=algorithm, seconds=seconds,
+                         min_ticks=min_ticks, threads=1)
+    tick_s = row["ns_per_robot_tick"] * 1e-9 * n_robots / threads
+    factor = WorldConfig().dt_s / tick_s if tick_s > 0 else math.inf
+    return result_row(f"real_time_ceiling/{algorithm}/N{n_robots}",
+                      f"one swarm of {n_robots:,} robots, {algorithm}: host ceiling "
+                      f"({small_n:,} in cache, 1 thread, x {threads})",
+                      path="fused", B=1, N=n_robots, rate=factor, unit="x real time",
+                      wall_s=row["wall_s"], cpu_s=row["cpu_s"], small_n=small_n, threads=threads,
+                      ns_per_robot_tick=row["ns_per_robot_tick"])
+
+
 def run_scaling(*, quick: bool = False, seconds: float | None = None,
                 progress: Callable[[str], None] | None = None) -> list[dict[str, Any]]:
     """Every scaling row of ``swarm-ta bench``. Full: cost per robot-tick at B in {1, 1024} x
     N in {20, ..., 100,000} (what fits in 4 GiB), memory per robot at N = 100,000, one swarm
-    of 100,000 robots against real time (static and bi-objective EE), and N = 1,000,000.
+    of 100,000 robots against real time (static and bi-objective EE) and its ceiling on this
+    host (:func:`measure_real_time_ceiling`), and N = 1,000,000.
     ``quick``: N up to 2,000, memory and real time at N = 2,000, no million."""
     secs = (0.1 if quick else 1.5) if seconds is None else seconds
     note = progress or (lambda _m: None)
@@ -129,6 +162,8 @@ def run_scaling(*, quick: bool = False, seconds: float | None = None,
     for alg in ("static", "biobjective_ee"):
         note(f"real time {alg} N={big}")
         rows.append(measure_real_time(big, alg, seconds=2 * secs))
+        if not quick:
+            rows.append(measure_real_time_ceiling(big, alg, seconds=secs))
     if not quick:
         note("N = 1,000,000")
         rows.append(measure_real_time(MILLION, "biobjective_ee", seconds=secs, min_ticks=3))

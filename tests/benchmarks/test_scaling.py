@@ -44,3 +44,26 @@ def test_fits_and_bad_sizes():
     assert S.fits(2, 10, 100.0, budget=2000) and not S.fits(2, 11, 100.0, budget=2000)
     with pytest.raises(ValueError, match="n_robots"):
         S.measure_memory(1)
+
+
+def test_real_time_ceiling_spreads_one_threads_in_cache_cost_over_every_thread(monkeypatch):
+    import numba
+
+    asked = {}
+
+    def fake_measure(n_envs, n_robots, **kw):  # 100 ns per robot-tick, whatever is asked
+        asked.update(n_envs=n_envs, n_robots=n_robots, **kw)
+        return {"ns_per_robot_tick": 100.0, "wall_s": 1.0, "cpu_s": 1.0}
+
+    monkeypatch.setattr(S, "measure_engine", fake_measure)
+    r = S.measure_real_time_ceiling(50_000, "static", small_n=300, seconds=0.0)
+    # the small swarm is measured alone, on one thread, with the same policy
+    assert (asked["n_envs"], asked["n_robots"], asked["threads"], asked["algorithm"]) == (1, 300, 1, "static")
+    # 100 ns x 50,000 robots over T threads per 0.01 s tick: 2 / T x real time
+    T = numba.get_num_threads()
+    assert r["threads"] == T and r["unit"] == "x real time" and r["N"] == 50_000
+    assert r["rate"] == pytest.approx(WorldConfig().dt_s / (100e-9 * 50_000 / T))
+    assert r["target"] is None  # a bound on this host, not a target
+    with pytest.raises(ValueError, match="small_n"):
+        S.measure_real_time_ceiling(50_000, small_n=0)
+
