@@ -127,14 +127,18 @@ def measure_real_time_ceiling(n_robots: int = REAL_TIME_N, algorithm: str = "bio
     robot-tick for one swarm of ``small_n`` robots (whose state stays in cache) on ONE thread,
     times N / T, against the tick's dt (``rate``, unit ``x real time``; ``ns_per_robot_tick``
     is that one-thread in-cache cost). An upper bound: a larger swarm's robots wait on memory,
-    and threads never split a tick's serial parts."""
+    and threads never split a tick's serial parts. Like :func:`measure_real_time`, it carries
+    the host's speed just before and after (``host_before``, ``host_after``): a slow spell
+    lowers the ceiling as much as the row."""
     import numba
 
     check_range("n_robots", n_robots, 1, integer=True)
     check_range("small_n", small_n, 1, integer=True)
     threads = numba.get_num_threads()
+    before = host_speed()
     row = measure_engine(1, small_n, path="fused", algorithm=algorithm, seconds=seconds,
                          min_ticks=min_ticks, threads=1)
+    after = host_speed()
     tick_s = row["ns_per_robot_tick"] * 1e-9 * n_robots / threads
     factor = WorldConfig().dt_s / tick_s if tick_s > 0 else math.inf
     return result_row(f"real_time_ceiling/{algorithm}/N{n_robots}",
@@ -142,7 +146,8 @@ def measure_real_time_ceiling(n_robots: int = REAL_TIME_N, algorithm: str = "bio
                       f"({small_n:,} in cache, 1 thread, x {threads})",
                       path="fused", B=1, N=n_robots, rate=factor, unit="x real time",
                       wall_s=row["wall_s"], cpu_s=row["cpu_s"], small_n=small_n, threads=threads,
-                      ns_per_robot_tick=row["ns_per_robot_tick"])
+                      ns_per_robot_tick=row["ns_per_robot_tick"], host_before=before,
+                      host_after=after)
 
 
 def run_scaling(*, quick: bool = False, seconds: float | None = None,

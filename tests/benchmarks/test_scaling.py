@@ -64,6 +64,8 @@ def test_real_time_ceiling_spreads_one_threads_in_cache_cost_over_every_thread(m
     assert r["threads"] == T and r["unit"] == "x real time" and r["N"] == 50_000
     assert r["rate"] == pytest.approx(WorldConfig().dt_s / (100e-9 * 50_000 / T))
     assert r["target"] is None  # a bound on this host, not a target
+    for key in ("host_before", "host_after"):  # read beside the row, as the real-time row is
+        assert r[key]["python_ms"] > 0 and r[key]["read_ns"] > 0
     with pytest.raises(ValueError, match="small_n"):
         S.measure_real_time_ceiling(50_000, small_n=0)
 
