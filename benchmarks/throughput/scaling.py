@@ -97,16 +97,21 @@ def measure_cost_vs_n(robot_counts: tuple[int, ...] = SCALING_N, batch_sizes: tu
     return out
 
 
+def _one_swarm_probed(n_robots: int, algorithm: str, **kw: Any) -> tuple[dict[str, Any], dict[str, Any]]:
+    """:func:`measure_engine` of one swarm on the fused path (``kw``: its options), and the
+    host's speed just before and after it (``{"host_before", "host_after"}``)."""
+    before = host_speed()
+    row = measure_engine(1, n_robots, path="fused", algorithm=algorithm, **kw)
+    return row, {"host_before": before, "host_after": host_speed()}
+
+
 def measure_real_time(n_robots: int = REAL_TIME_N, algorithm: str = "biobjective_ee", *,
                       seconds: float = 3.0, min_ticks: int = 5) -> dict[str, Any]:
     """One swarm of N robots on the fused path: simulated seconds per wall second (``rate``,
     unit ``x real time``), plus its robot-ticks/s and ns per robot-tick, and the host's speed
     just before and after (``host_before``, ``host_after``: :func:`host_speed`), which this
     memory-bound row depends on most."""
-    before = host_speed()
-    row = measure_engine(1, n_robots, path="fused", algorithm=algorithm, seconds=seconds,
-                         min_ticks=min_ticks)
-    after = host_speed()
+    row, probes = _one_swarm_probed(n_robots, algorithm, seconds=seconds, min_ticks=min_ticks)
     dt = WorldConfig().dt_s
     factor = row["ticks"] * dt / row["wall_s"] if row["wall_s"] > 0 else math.inf
     target = TARGET_REAL_TIME_100K if n_robots == REAL_TIME_N else None
@@ -116,7 +121,7 @@ def measure_real_time(n_robots: int = REAL_TIME_N, algorithm: str = "biobjective
                       wall_s=row["wall_s"], cpu_s=row["cpu_s"], target=target, ticks=row["ticks"],
                       robot_ticks_per_s=row["rate"], ns_per_robot_tick=row["ns_per_robot_tick"],
                       state_gb=row["state_gb"], first_call_s=row["first_call_s"], threads=row["threads"],
-                      host_before=before, host_after=after)
+                      **probes)
 
 
 def measure_real_time_ceiling(n_robots: int = REAL_TIME_N, algorithm: str = "biobjective_ee", *,
@@ -135,10 +140,8 @@ def measure_real_time_ceiling(n_robots: int = REAL_TIME_N, algorithm: str = "bio
     check_range("n_robots", n_robots, 1, integer=True)
     check_range("small_n", small_n, 1, integer=True)
     threads = numba.get_num_threads()
-    before = host_speed()
-    row = measure_engine(1, small_n, path="fused", algorithm=algorithm, seconds=seconds,
-                         min_ticks=min_ticks, threads=1)
-    after = host_speed()
+    row, probes = _one_swarm_probed(small_n, algorithm, seconds=seconds, min_ticks=min_ticks,
+                                    threads=1)
     tick_s = row["ns_per_robot_tick"] * 1e-9 * n_robots / threads
     factor = WorldConfig().dt_s / tick_s if tick_s > 0 else math.inf
     return result_row(f"real_time_ceiling/{algorithm}/N{n_robots}",
@@ -146,8 +149,7 @@ def measure_real_time_ceiling(n_robots: int = REAL_TIME_N, algorithm: str = "bio
                       f"({small_n:,} in cache, 1 thread, x {threads})",
                       path="fused", B=1, N=n_robots, rate=factor, unit="x real time",
                       wall_s=row["wall_s"], cpu_s=row["cpu_s"], small_n=small_n, threads=threads,
-                      ns_per_robot_tick=row["ns_per_robot_tick"], host_before=before,
-                      host_after=after)
+                      ns_per_robot_tick=row["ns_per_robot_tick"], **probes)
 
 
 def run_scaling(*, quick: bool = False, seconds: float | None = None,

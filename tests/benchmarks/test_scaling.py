@@ -68,4 +68,3 @@ def test_real_time_ceiling_spreads_one_threads_in_cache_cost_over_every_thread(m
         assert r[key]["python_ms"] > 0 and r[key]["read_ns"] > 0
     with pytest.raises(ValueError, match="small_n"):
         S.measure_real_time_ceiling(50_000, small_n=0)
-
