@@ -4,7 +4,8 @@ embedded as base64 PNG), built from one list of blocks.
 Sections: overview; per experiment its settings and figures; Table 1 in full under every
 message model beside the paper's numbers, and SPEC section 8's prototype at matching seed
 counts; the optimality gap per algorithm and w range; the swarm-size scaling
-(:mod:`benchmarks.experiments.scaling_report`); "Ablations" (one table per difference,
+(:mod:`benchmarks.experiments.scaling_report`); the analytic one-robot deviation table
+(:mod:`benchmarks.experiments.deviation_report`); "Ablations" (one table per difference,
 :mod:`benchmarks.experiments.ablation_report`); and "Differences from the paper", whose
 statements and ablation verdicts are computed from the numbers
 (:mod:`benchmarks.experiments.claims`, :mod:`benchmarks.experiments.ablations`).
@@ -22,6 +23,7 @@ import numpy as np
 import pandas as pd
 
 from benchmarks.experiments.definitions import EXPERIMENT_IDS, ExperimentDefinition
+from benchmarks.experiments.deviation_report import deviation_blocks
 from benchmarks.experiments.report_blocks import Block
 from benchmarks.experiments.scaling_report import scaling_blocks
 from benchmarks.experiments.tables import (
@@ -178,6 +180,7 @@ def build_report(root: Path) -> list[Block]:
     blocks += spec8_blocks(by_id)
     blocks += _gap_blocks([r for r in results if r.definition.id not in ABLATION_IDS])
     blocks += scaling_blocks(results)
+    blocks += deviation_blocks()
     blocks += _learned_blocks(root)
     verdicts = all_verdicts(by_id)
     blocks += ablation_blocks(by_id, verdicts)
