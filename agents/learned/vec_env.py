@@ -53,6 +53,7 @@ from agents.learned.observation import (
 )
 from swarm_ta_env.config import WorldConfig, check_range
 from swarm_ta_env.engine import SwarmEngine
+from swarm_ta_env.rewards import check_reward_mode, cooperative_rewards
 from swarm_ta_env.scenarios import Scenario, make_scenario
 from swarm_ta_env.ticks import Actions
 
@@ -72,7 +73,9 @@ class SwarmVecEnv(VecEnv):
         observation / action: the encoder and action mapping (saved with trained models).
         landscapes: draw f, g, w per environment at every reset from this family.
         seed: seed of the episode stream until :meth:`seed` sets another (None: fresh entropy).
-        reward_scale: reward = reward_scale * Pi at the robot's next loop.
+        reward_scale: reward = reward_scale * (the reward of mode ``reward``) at the robot's next loop.
+        reward: ``"individual"`` (Pi_n, the paper's), ``"team"`` or ``"difference"``
+            (:mod:`swarm_ta_env.rewards`).
     """
 
     render_mode = None
@@ -80,8 +83,9 @@ class SwarmVecEnv(VecEnv):
     def __init__(self, scenario: str | Scenario = "scenario1", w: float = 0.5, n_envs: int = 8,
                  world: WorldConfig | None = None, *, observation: ObservationSettings | None = None,
                  action: ActionSettings | None = None, landscapes: LandscapeFamily | None = None,
-                 seed: int | None = None, reward_scale: float = 1.0) -> None:
+                 seed: int | None = None, reward_scale: float = 1.0, reward: str = "individual") -> None:
         world = TRAIN_WORLD if world is None else world
+        self.reward_mode = check_reward_mode(reward)
         if not isinstance(world, WorldConfig) or world.control != "sync":
             raise ValueError("the SB3 adapter needs a WorldConfig with control='sync' (got "
                              f"{getattr(world, 'control', world)!r}); evaluate in async mode "
@@ -206,7 +210,7 @@ class SwarmVecEnv(VecEnv):
         self._actions = None
         self._run_to(self.tick + self.period, True, new_x)
         self.loop_index += 1
-        rewards = (self.reward_scale * self.engine.pi).astype(np.float32).reshape(-1)
+        rewards = (self.reward_scale * self.loop_rewards()).astype(np.float32).reshape(-1)
         obs = self._observe()
         if self.loop_index < self.n_loops - 1:
             return obs, rewards, np.zeros(self.num_envs, dtype=bool), [{} for _ in range(self.num_envs)]
@@ -218,6 +222,14 @@ class SwarmVecEnv(VecEnv):
                   **per_env[i // self.n_robots]} for i in range(self.num_envs)]
         self._start_episodes()
         return self._observe(), rewards, np.ones(self.num_envs, dtype=bool), infos
+
+    def loop_rewards(self) -> np.ndarray:
+        """float64[B, N] rewards of the loop just measured (every robot fires in sync mode):
+        Pi itself for ``"individual"``, else :func:`swarm_ta_env.rewards.cooperative_rewards`."""
+        e = self.engine
+        if self.reward_mode == "individual":
+            return e.pi
+        return cooperative_rewards(e, self.reward_mode, e.state.fires)
 
     def episode_metrics(self) -> dict[str, np.ndarray]:
         """SPEC section 5 metrics of each environment's episode so far (arrays of length B)."""

@@ -23,6 +23,7 @@ from swarm_ta_env.envs import contract as C
 from swarm_ta_env.envs import encoding as E
 from swarm_ta_env.envs.contract import ACTION_FIELDS
 from swarm_ta_env.envs.encoding import N_OWN, N_SLOT, observation_size, state_size
+from swarm_ta_env.rewards import check_reward_mode, cooperative_rewards
 from swarm_ta_env.scenarios import Scenario, make_scenario
 
 __all__ = ["SwarmTaskAllocationEnv", "decode_observation", "env", "observation_size", "parallel_env",
@@ -79,8 +80,13 @@ class SwarmTaskAllocationEnv(ParallelEnv):
     State               ``state()``: ``Box(dtype, (9 N,))``, robot-major; robot n's 9 entries are
                         (x, Pi, y, rho, acting, pos_x / side, pos_y / side, cos heading, sin
                         heading), same bounds as the observation's (positions in [0, 1]).
-    Reward              Pi_n just measured for the robots whose loop fires in the new tick, 0.0 for
-                        the others (Pi is the robot's own noisy fitness; SPEC section 2).
+    Reward              paid to the robots whose loop fires in the new tick, 0.0 for the others;
+                        by ``reward``: ``"individual"`` (default, the paper's) Pi_n just measured
+                        (the robot's own noisy fitness; SPEC section 2); ``"team"`` T = mean over
+                        all N robots of the noise-free local reward P_m = (1 - w) f(x_m) +
+                        w g(xbar_m), the same for every robot; ``"difference"`` D_n = G - G_{-n},
+                        G = sum_m P_m, = P_n + w sum over robots m that hear n of
+                        [g(xbar_m) - g(xbar_m without n)] (:mod:`swarm_ta_env.rewards`).
     Termination         never; truncation for every robot after round(duration_s / dt_s) steps
                         (= ``max_cycles`` when given).
     Infos               ``acting`` (bool), ``n_neighbours`` (int, M), ``n_in_range`` (int, robots in
@@ -114,6 +120,7 @@ class SwarmTaskAllocationEnv(ParallelEnv):
     ``rho_limit``         1e6         bound of the raw rho action, > 0
     ``obs_slots``         N - 1       message slots per observation, in [0, N - 1]
     ``render_mode``       None        None, ``"human"`` or ``"rgb_array"``
+    ``reward``            individual  ``"individual"``, ``"team"`` or ``"difference"`` (see Reward)
     ``clip_actions``      False       clip out-of-space actions instead of raising
     ``record_series``     False       keep L, G, F, xbar per tick in ``env.unwrapped.engine``
     ``record_genomes``    False       keep every genome per tick (``engine.state.traj``)
@@ -138,7 +145,8 @@ class SwarmTaskAllocationEnv(ParallelEnv):
                  world: WorldConfig | None = None, record_series: bool = False,
                  record_genomes: bool = False, *, dtype: Any = np.float32,
                  action_mode: str = "normalized", rho_scale: float = C.DEFAULT_RHO_SCALE,
-                 max_cycles: int | None = None, obs_slots: int | None = None) -> None:
+                 max_cycles: int | None = None, obs_slots: int | None = None,
+                 reward: str = "individual") -> None:
         if world is not None and not isinstance(world, WorldConfig):
             raise ValueError(f"world must be a WorldConfig or None, got {type(world).__name__}")
         if render_mode is not None and render_mode not in self.metadata["render_modes"]:
@@ -157,6 +165,7 @@ class SwarmTaskAllocationEnv(ParallelEnv):
                                   record_series=record_series or render_mode is not None,
                                   record_genomes=record_genomes)
         self.render_mode = render_mode
+        self.reward_mode = check_reward_mode(reward)
         self.clip_actions = clip_actions
         self.rho_limit = self.contract.rho_limit
         self.dtype = self.contract.dtype
@@ -227,7 +236,8 @@ class SwarmTaskAllocationEnv(ParallelEnv):
             return obs, rewards, terminations, truncations, infos
         fires = self._fires
         fires[:] = self.engine.begin_tick()
-        rewards = dict(zip(agents, np.where(fires[0], self.engine.pi[0], 0.0).tolist(), strict=True))
+        paid = cooperative_rewards(self.engine, self.reward_mode, fires)[0]
+        rewards = dict(zip(agents, paid.tolist(), strict=True))
         return (self._observations(), rewards, dict.fromkeys(agents, False),
                 dict.fromkeys(agents, False), self._infos())
 

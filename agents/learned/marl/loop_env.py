@@ -67,20 +67,22 @@ class SwarmLoopEnv(EnvBase):
             with ``landscapes``). world: a sync world (default 60 s, loops every 0.1 s).
         landscapes: draw (f, g, w) per environment and episode. seed: episode stream seed.
         rho_scale: rho of the action a2 = 1. n_slots: message slots per observation (N - 1).
+        reward: ``"individual"`` (Pi_n), ``"team"`` or ``"difference"`` (:mod:`swarm_ta_env.rewards`).
     """
 
     batch_locked = True
 
     def __init__(self, num_envs: int = 8, scenario: str | Scenario = "scenario1", w: float = 0.5,
                  world: WorldConfig | None = None, *, landscapes: LandscapeFamily | None = None,
-                 seed: int = 0, rho_scale: float = DEFAULT_RHO_SCALE, n_slots: int | None = None) -> None:
+                 seed: int = 0, rho_scale: float = DEFAULT_RHO_SCALE, n_slots: int | None = None,
+                 reward: str = "individual") -> None:
         from agents.learned.vec_env import TRAIN_WORLD, SwarmVecEnv
 
         check_range("num_envs", num_envs, 1, integer=True)
         check_range("rho_scale", rho_scale, 0, lo_open=True)
         super().__init__(batch_size=torch.Size([num_envs]), device="cpu")
         self.inner = SwarmVecEnv(scenario, w, num_envs, world or TRAIN_WORLD, landscapes=landscapes,
-                                 seed=seed)
+                                 seed=seed, reward=reward)
         self.inner.seed(seed)
         self.n_robots = N = self.inner.n_robots
         self.n_slots = N - 1 if n_slots is None else int(n_slots)
@@ -138,7 +140,7 @@ class SwarmLoopEnv(EnvBase):
         inner._rho[:] = rho
         inner._run_to(inner.tick + inner.period, True, x)
         inner.loop_index += 1
-        reward = torch.from_numpy(inner.engine.pi.astype(np.float32)).unsqueeze(-1)
+        reward = torch.from_numpy(inner.loop_rewards().astype(np.float32)).unsqueeze(-1)
         out = self._observe()
         last = inner.loop_index >= inner.n_loops - 1
         if last:  # run the remaining ticks with the genomes kept, for the episode metrics
