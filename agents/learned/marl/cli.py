@@ -2,6 +2,7 @@
 
     python -m agents.learned.marl.cli --algo mappo --scenario scenario2 --w 0.5 --out s2.pt
     python -m agents.learned.marl.cli --algo ippo --landscapes random --genome-only --out any.pt
+    swarm-ta train-marl --reward difference --code even --genome-only --out s2_diff.pt
     swarm-ta run --algorithm torchrl:s2.pt --scenario scenario2 --w 0.5    # async evaluation
 
 Writes MODEL.pt (actor, critic, settings, learning curve; see :mod:`.train`) and prints a
@@ -15,8 +16,10 @@ import json
 import sys
 
 from agents.command import run_standalone
+from agents.learned.codes import CODE_KINDS, code_length
 from agents.learned.landscapes import LANDSCAPE_FAMILIES
 from swarm_ta_env.config import WorldConfig, check_range
+from swarm_ta_env.rewards import REWARD_MODES
 from swarm_ta_env.scenarios import scenario_names
 
 
@@ -28,7 +31,16 @@ def _add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--landscapes", choices=tuple(LANDSCAPE_FAMILIES), default=None,
                    help="train on random landscapes instead of --scenario / --w")
     p.add_argument("--genome-only", action="store_true", help="act on x only (y = +1, rho = 0)")
-    p.add_argument("--code-dim", type=int, default=0, help="per-robot random code length (0: none)")
+    p.add_argument("--code", choices=CODE_KINDS, default="none",
+                   help="per-robot code: none, random (uniform, --code-dim long), even ((k + 0.5) / N over a "
+                        "random permutation) or onehot (the robot index)")
+    p.add_argument("--code-dim", type=int, default=None,
+                   help="length of a random code (default 1; given alone, it implies --code random)")
+    p.add_argument("--reward", choices=REWARD_MODES, default="individual",
+                   help="training reward: individual (Pi_n, default), team (swarm mean) or difference "
+                        "(D_n = G - G without n)")
+    p.add_argument("--unshared", action="store_true",
+                   help="one actor parameter set per robot instead of one shared network")
     p.add_argument("--iterations", type=int, default=100, help="PPO iterations (default 100)")
     p.add_argument("--n-envs", type=int, default=16, help="environments (x 20 robots, default 16)")
     p.add_argument("--rollout-steps", type=int, default=50, help="control loops per iteration")
@@ -57,9 +69,13 @@ def _run(args: argparse.Namespace) -> int:
     ppo = PPOSettings(n_envs=args.n_envs, rollout_steps=args.rollout_steps, iterations=args.iterations,
                       minibatch_frames=max(args.n_envs * args.rollout_steps // 8, 1))
     world = WorldConfig(control="sync", control_period_s=0.1, duration_s=args.duration)
-    res = train_marl(args.algo, args.scenario, args.w, out=args.out, ppo=ppo, seed=args.seed,
-                     features=FeatureSettings(messages=not args.genome_only, code_dim=args.code_dim),
-                     landscapes=args.landscapes, world=world, progress=not args.no_progress)
+    code = "random" if args.code == "none" and args.code_dim else args.code
+    feats = FeatureSettings(messages=not args.genome_only,
+                            code_dim=code_length(code, world.n_robots, args.code_dim or 1),
+                            code_kind="random" if code == "none" else code)
+    res = train_marl(args.algo, args.scenario, args.w, out=args.out, ppo=ppo, seed=args.seed, features=feats,
+                     landscapes=args.landscapes, world=world, reward=args.reward,
+                     share_params=not args.unshared, progress=not args.no_progress)
     ck = res.checkpoint
     summary = {"model": str(res.model_path), "algo": ck["algo"], "trained_on": ck["trained_on"],
                "wall_s": round(res.wall_s, 2),

@@ -21,13 +21,15 @@ from __future__ import annotations
 
 from typing import Any
 
+import numpy as np
 import torch
 from tensordict import TensorDictBase
 from torchrl.data import Bounded, Composite, Unbounded
 from torchrl.envs import Compose, EnvBase, Transform, TransformedEnv
 
+from agents.learned.codes import code_length, draw_codes
 from agents.learned.landscapes import LandscapeFamily
-from agents.learned.marl.features import FeatureSettings, LocalFeatures
+from agents.learned.marl.features import MAX_CODE_DIM, FeatureSettings, LocalFeatures
 from swarm_ta_env.config import WorldConfig, check_choice, check_range
 
 BACKENDS = ("auto", "native", "loop")
@@ -35,18 +37,28 @@ CODE_STREAM = 0xC0DE  # second seed word of the code streams (evaluation) / torc
 
 
 class RobotCode(Transform):
-    """Add ``("robots", "code")`` float32[B, N, code_dim], uniform in [-1, 1], redrawn at every
-    reset from a torch generator seeded with ``seed`` and kept during the episode."""
+    """Add ``("robots", "code")`` float32[B, N, code_dim], redrawn at every reset and kept
+    during the episode. ``kind="random"``: uniform in [-1, 1] from a torch generator seeded
+    with ``seed``; ``"even"`` / ``"onehot"``: :func:`agents.learned.codes.draw_codes` from one
+    numpy stream seeded with ``seed`` (env by env, in env order)."""
 
-    def __init__(self, code_dim: int, n_robots: int, seed: int = 0) -> None:
-        check_range("code_dim", code_dim, 1, 8, integer=True)
+    def __init__(self, code_dim: int, n_robots: int, seed: int = 0, kind: str = "random") -> None:
+        check_range("code_dim", code_dim, 1, MAX_CODE_DIM, integer=True)
+        check_choice("kind", kind, ("random", "even", "onehot"))
+        if code_length(kind, n_robots, code_dim) != code_dim:
+            raise ValueError(f"a {kind} code of {n_robots} robots has length "
+                             f"{code_length(kind, n_robots, code_dim)}, got code_dim {code_dim}")
         super().__init__(in_keys=[], out_keys=[("robots", "code")])
-        self.code_dim, self.n_robots = int(code_dim), int(n_robots)
+        self.code_dim, self.n_robots, self.kind = int(code_dim), int(n_robots), kind
         self.generator = torch.Generator().manual_seed(int(seed) * 2 + CODE_STREAM)
+        self.rng = np.random.default_rng([int(seed), CODE_STREAM])
         self.codes: torch.Tensor | None = None
 
     def _draw(self, batch: int) -> torch.Tensor:
-        return torch.rand((batch, self.n_robots, self.code_dim), generator=self.generator) * 2.0 - 1.0
+        if self.kind == "random":
+            return torch.rand((batch, self.n_robots, self.code_dim), generator=self.generator) * 2.0 - 1.0
+        return torch.from_numpy(np.stack([draw_codes(self.kind, self.rng, self.n_robots)
+                                          for _ in range(batch)]))
 
     def _reset(self, tensordict: TensorDictBase, tensordict_reset: TensorDictBase) -> TensorDictBase:
         batch = tensordict_reset.batch_size[0]
@@ -66,7 +78,8 @@ class RobotCode(Transform):
     def transform_observation_spec(self, observation_spec: Composite) -> Composite:
         robots = observation_spec["robots"]
         shape = (*robots.shape, self.code_dim)
-        robots["code"] = Bounded(-1.0, 1.0, shape, dtype=torch.float32, device=robots.device)
+        low = -1.0 if self.kind == "random" else 0.0
+        robots["code"] = Bounded(low, 1.0, shape, dtype=torch.float32, device=robots.device)
         return observation_spec
 
 
@@ -106,9 +119,10 @@ def native_available() -> bool:
 def make_train_env(num_envs: int, scenario: Any = "scenario1", w: float = 0.5, *,
                    world: WorldConfig | None = None, landscapes: LandscapeFamily | None = None,
                    seed: int = 0, code_dim: int = 0, features: FeatureSettings | None = None,
-                   backend: str = "auto") -> EnvBase:
+                   backend: str = "auto", reward: str = "individual") -> EnvBase:
     """A sync-mode, one-step-per-control-loop batched env with the native keys (see module);
-    ``features`` (its code_dim wins over ``code_dim``) adds the code and the features."""
+    ``features`` (its code_dim and code_kind win over ``code_dim``) adds the code and the
+    features; ``reward`` is the env's reward mode (:mod:`swarm_ta_env.rewards`)."""
     check_choice("backend", backend, BACKENDS)
     check_range("num_envs", num_envs, 1, integer=True)
     if backend == "auto":
@@ -117,14 +131,15 @@ def make_train_env(num_envs: int, scenario: Any = "scenario1", w: float = 0.5, *
         if landscapes is not None:
             raise ValueError("backend 'native' trains on one scenario; random landscapes need "
                              "backend 'loop'")
-        env = _native_env(num_envs, scenario, w, world, seed)
+        env = _native_env(num_envs, scenario, w, world, seed, reward)
     else:
         from agents.learned.marl.loop_env import SwarmLoopEnv
 
-        env = SwarmLoopEnv(num_envs, scenario, w, world, landscapes=landscapes, seed=seed)
+        env = SwarmLoopEnv(num_envs, scenario, w, world, landscapes=landscapes, seed=seed, reward=reward)
     n_robots = env.observation_spec["robots", "observation"].shape[-2]
     code_dim = features.code_dim if features is not None else code_dim
-    transforms: list[Transform] = [RobotCode(code_dim, n_robots, seed)] if code_dim else []
+    kind = features.code_kind if features is not None else "random"
+    transforms: list[Transform] = [RobotCode(code_dim, n_robots, seed, kind)] if code_dim else []
     if features is not None:
         transforms.append(FeatureTransform(features))
     if transforms:
@@ -133,7 +148,8 @@ def make_train_env(num_envs: int, scenario: Any = "scenario1", w: float = 0.5, *
     return env
 
 
-def _native_env(num_envs: int, scenario: Any, w: float, world: WorldConfig | None, seed: int) -> EnvBase:
+def _native_env(num_envs: int, scenario: Any, w: float, world: WorldConfig | None, seed: int,
+                reward: str = "individual") -> EnvBase:
     """``swarm_ta_env.torchrl.make_env`` in sync mode with one decision per control loop
     (``ticks_per_step`` = the loop period in ticks), normalised float32 actions."""
     from agents.learned.vec_env import TRAIN_WORLD
@@ -143,6 +159,6 @@ def _native_env(num_envs: int, scenario: Any, w: float, world: WorldConfig | Non
     if world.control != "sync":
         raise ValueError(f"MARL training runs in sync mode; got control {world.control!r}")
     env = make_env(num_envs, n_robots=world.n_robots, scenario=scenario, w=w, seed=seed, world=world,
-                   ticks_per_step=world.control_period_ticks)
+                   ticks_per_step=world.control_period_ticks, reward=reward)
     env.rho_scale = float(env.contract.rho_scale)
     return env

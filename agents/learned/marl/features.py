@@ -22,7 +22,8 @@ Features (``feature_names``), dimensionless, every neighbour summary 0 when M = 
     nb_rho_mean                                   mean rho_m / rho_scale
     same_x_mean-x, same_pi_max-pi, same_best_x-x  the same summaries over same-y neighbours
     other_x_mean-x, other_pi_max-pi               ... and over the other group
-  with ``code_dim`` > 0: the robot's own random code (drawn at reset, see :mod:`.envs`).
+  with ``code_dim`` > 0: the robot's own code of kind ``code_kind`` (drawn at reset; the
+  kinds and their lengths are :mod:`agents.learned.codes`).
 """
 
 from __future__ import annotations
@@ -33,7 +34,10 @@ from typing import Any
 import torch
 from torch import nn
 
-from swarm_ta_env.config import check_range
+from agents.learned.codes import CODE_KINDS
+from swarm_ta_env.config import check_choice, check_range
+
+MAX_CODE_DIM = 1024  # a one-hot code is N long
 
 OWN_FIELDS = ("x", "pi", "y", "rho", "acting", "n_neighbours")
 SLOT_FIELDS = ("x", "pi", "y", "rho", "valid")
@@ -50,7 +54,11 @@ class FeatureSettings:
 
     Attributes:
         messages: see and set the message fields (y, rho); False: genome only (y = +1, rho = 0).
-        code_dim: length of the per-robot random code drawn at reset (0: no code).
+        code_dim: length of the per-robot code drawn at reset (0: no code); must equal
+            :func:`agents.learned.codes.code_length` of ``code_kind`` (1 for ``even``, N for
+            ``onehot``).
+        code_kind: ``"random"`` (uniform in [-1, 1]^code_dim), ``"even"`` ((k + 0.5) / N over a
+            random permutation) or ``"onehot"`` (the robot index); see :mod:`agents.learned.codes`.
         m_scale: M is divided by this (messages).
         rho_scale: rho is divided by this (the env's normalised-action scale of rho).
     """
@@ -59,9 +67,13 @@ class FeatureSettings:
     code_dim: int = 0
     m_scale: float = 10.0
     rho_scale: float = 1.0
+    code_kind: str = "random"
 
     def __post_init__(self) -> None:
-        check_range("code_dim", self.code_dim, 0, 8, integer=True)
+        check_range("code_dim", self.code_dim, 0, MAX_CODE_DIM, integer=True)
+        check_choice("code_kind", self.code_kind, tuple(k for k in CODE_KINDS if k != "none"))
+        if self.code_kind == "even" and self.code_dim not in (0, 1):
+            raise ValueError(f"an even code has length 1, got code_dim {self.code_dim}")
         check_range("m_scale", self.m_scale, 0, lo_open=True)
         check_range("rho_scale", self.rho_scale, 0, lo_open=True)
 

@@ -28,7 +28,7 @@ from typing import Any
 import torch
 from tensordict.nn import TensorDictModule
 from torch import nn
-from torchrl.modules import MLP, ProbabilisticActor, TanhNormal
+from torchrl.modules import MLP, MultiAgentMLP, ProbabilisticActor, TanhNormal
 
 from agents.learned.marl.features import BASE_FEATURES, FeatureSettings
 from swarm_ta_env.config import check_choice, check_range
@@ -55,6 +55,10 @@ class NetSettings:
         hidden: hidden layer widths of actor and critic.
         init_std_x / init_std_y / init_std_rho: initial std of the pre-tanh Gaussian.
         state_dim: length of the global state (MAPPO critic; 0 for IPPO).
+        share_params: one actor for every robot (True, parameter sharing) or one parameter set
+            per robot (False: TorchRL's ``MultiAgentMLP(share_params=False)``, BenchMARL's
+            ``share_policy_params=False``); the critic is shared either way.
+        n_agents: robots N, needed (>= 1) when ``share_params`` is False.
     """
 
     hidden: tuple[int, ...] = (64, 64)
@@ -62,6 +66,8 @@ class NetSettings:
     init_std_y: float = 0.7
     init_std_rho: float = 0.5
     state_dim: int = 0
+    share_params: bool = True
+    n_agents: int = 0
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "hidden", tuple(int(h) for h in self.hidden))
@@ -70,6 +76,9 @@ class NetSettings:
         for name in ("init_std_x", "init_std_y", "init_std_rho"):
             check_range(name, getattr(self, name), 0, lo_open=True)
         check_range("state_dim", self.state_dim, 0, integer=True)
+        check_range("n_agents", self.n_agents, 0, integer=True)
+        if not self.share_params and self.n_agents < 1:
+            raise ValueError(f"an actor without parameter sharing needs n_agents >= 1, got {self.n_agents}")
 
     def to_dict(self) -> dict[str, Any]:
         """Plain dict (saved with a model)."""
@@ -79,19 +88,28 @@ class NetSettings:
 
 
 class ActorNet(nn.Module):
-    """features [..., F] -> (loc, scale) [..., A] of the pre-tanh Gaussian."""
+    """features [..., F] -> (loc, scale) [..., A] of the pre-tanh Gaussian; without parameter
+    sharing the input must be [..., N, F], robot n's row going through robot n's parameters."""
 
     def __init__(self, features: FeatureSettings, net: NetSettings) -> None:
         super().__init__()
         self.settings = features
+        self.shared = net.share_params
         self.y_index = len(BASE_FEATURES)  # own y, first of the message features
         self.n_actions = 3 if features.messages else 1
-        self.mlp = MLP(in_features=features.size, out_features=self.n_actions,
-                       num_cells=list(net.hidden), activation_class=nn.Tanh)
-        last = self.mlp[-1]
-        nn.init.zeros_(last.bias)
+        if self.shared:
+            self.mlp = MLP(in_features=features.size, out_features=self.n_actions,
+                           num_cells=list(net.hidden), activation_class=nn.Tanh)
+            last_weight, last_bias = self.mlp[-1].weight, self.mlp[-1].bias
+        else:
+            self.mlp = MultiAgentMLP(n_agent_inputs=features.size, n_agent_outputs=self.n_actions,
+                                     n_agents=net.n_agents, centralized=False, share_params=False,
+                                     num_cells=list(net.hidden), activation_class=nn.Tanh)
+            last = self.mlp.params[str(2 * len(net.hidden))]  # every robot's output layer
+            last_weight, last_bias = last["weight"], last["bias"]
         with torch.no_grad():
-            last.weight.mul_(0.01)  # residual init: the untrained actor keeps x (and y)
+            last_bias.zero_()
+            last_weight.mul_(0.01)  # residual init: the untrained actor keeps x (and y)
         std = torch.tensor([net.init_std_x, net.init_std_y, net.init_std_rho][: self.n_actions])
         self.log_std = nn.Parameter(std.log())
 

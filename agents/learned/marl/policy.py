@@ -11,7 +11,9 @@ Mean action (default) = tanh(loc), TanhNormal's deterministic sample. Sampled
 (``deterministic=False``) = tanh(loc + std * eps), eps ~ N(0, 1) drawn from one numpy stream
 per environment seeded by the episode seed (reproducible, independent of the batch size).
 Agent-conditioned models (``code_dim`` > 0) draw each robot's code at reset from a stream of
-the episode seed, uniform in [-1, 1] as in training.
+the episode seed, of the kind they were trained with (:func:`agents.learned.codes.draw_codes`).
+An actor without parameter sharing acts on all N robots of an env at once (robot n through
+its own parameters) and keeps the firing robots' actions.
 
 A model file is loaded with ``torch.load(weights_only=True)`` (tensors and plain values only;
 no code runs), but it still decides what the robots do: load only models you trust.
@@ -27,6 +29,7 @@ import numpy as np
 import torch
 
 from agents.base import LoopView, Policy
+from agents.learned.codes import draw_codes
 from agents.learned.marl.features import FeatureSettings, LocalFeatures
 from agents.learned.marl.loop_env import raw_observation, to_raw_actions
 from agents.learned.marl.networks import ActionToEnv, ActorNet, NetSettings
@@ -64,14 +67,16 @@ class TorchRLPolicy(Policy):
             raise ValueError(f"policy reset needs {n_envs} seeds, got {len(seeds)}")
         self._shape = (n_envs, n_robots)
         self._noise = [np.random.default_rng([int(s), NOISE_STREAM]) for s in seeds]
-        self.codes = np.stack([np.random.default_rng([int(s), CODE_STREAM]).uniform(
-            -1.0, 1.0, (n_robots, self.code_dim)) for s in seeds]).astype(np.float32) \
+        kind = self.actor.settings.code_kind if self.code_dim else "none"
+        self.codes = np.stack([draw_codes(kind, np.random.default_rng([int(s), CODE_STREAM]), n_robots,
+                                          self.code_dim) for s in seeds]) \
             if n_envs else np.zeros((0, n_robots, self.code_dim), dtype=np.float32)
 
     def normalised_actions(self, obs: np.ndarray, code: np.ndarray | None = None,
                            noise: np.ndarray | None = None) -> np.ndarray:
-        """Env actions float32[k, 3] in [-1, 1] of observations float32[k, D] (mean action,
-        or tanh(loc + std * noise) with ``noise`` float[k, A])."""
+        """Env actions float32[..., 3] in [-1, 1] of observations float32[..., D] (mean action,
+        or tanh(loc + std * noise) with ``noise`` float[..., A]); [B, N, D] for an actor
+        without parameter sharing."""
         with torch.no_grad():
             feats = self.features(torch.from_numpy(obs), None if code is None else torch.from_numpy(code))
             loc, scale = self.actor(feats)
@@ -90,16 +95,21 @@ class TorchRLPolicy(Policy):
             return x, y, rho
         slots = shape[1] - 1 if self.n_slots is None else self.n_slots
         obs = raw_observation(fires, view.genomes, view.pi, view.msg_y, view.msg_rho,
-                              view.inbox_count, view.inbox_messages, slots)[fires]
-        code = self.codes[fires] if self.code_dim else None
+                              view.inbox_count, view.inbox_messages, slots)
+        code = self.codes if self.code_dim else None
         noise = None
         if not self.deterministic:
             A = self.actor.n_actions
             noise = np.zeros((*shape, A))
             for b in np.flatnonzero(fires.any(axis=1)):  # one draw per firing robot and dim
                 noise[b, fires[b]] = self._noise[b].standard_normal((int(fires[b].sum()), A))
-            noise = noise[fires]
-        nx, ny, nrho = to_raw_actions(self.normalised_actions(obs, code, noise), self.rho_scale)
+        if self.actor.shared:  # only the firing robots go through the network
+            obs, code = obs[fires], None if code is None else code[fires]
+            noise = None if noise is None else noise[fires]
+            actions = self.normalised_actions(obs, code, noise)
+        else:  # robot n's parameters act on robot n: the whole [B, N] batch, then the firing ones
+            actions = self.normalised_actions(obs, code, noise)[fires]
+        nx, ny, nrho = to_raw_actions(actions, self.rho_scale)
         x[fires], y[fires], rho[fires] = nx, ny, nrho
         return x, y, rho
 
@@ -144,4 +154,7 @@ def load_torchrl_policy(path: str | Path, deterministic: bool = True) -> TorchRL
                          describe_extra={"model": str(path), "marl_algo": ckpt["algo"],
                                          "trained_on": ckpt["trained_on"],
                                          "messages": ckpt["features"]["messages"],
-                                         "code_dim": ckpt["features"]["code_dim"]})
+                                         "code_dim": ckpt["features"]["code_dim"],
+                                         "code_kind": ckpt["features"].get("code_kind", "random"),
+                                         "reward": ckpt.get("reward", "individual"),
+                                         "share_params": ckpt["net"].get("share_params", True)})

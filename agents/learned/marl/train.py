@@ -52,6 +52,7 @@ from agents.learned.marl.networks import (
     make_critic,
 )
 from swarm_ta_env.config import WorldConfig, check_choice, check_range
+from swarm_ta_env.rewards import check_reward_mode
 from swarm_ta_env.scenarios import make_scenario
 
 FORMAT = "swarm_ta_torchrl"
@@ -116,8 +117,8 @@ def train_marl(algo: str = "mappo", scenario: Any = "scenario1", w: float = 0.5,
                out: str | Path | None = None, ppo: PPOSettings | None = None, seed: int = 0,
                features: FeatureSettings | None = None, hidden: tuple[int, ...] = (64, 64),
                landscapes: str | LandscapeFamily | None = None, world: WorldConfig | None = None,
-               backend: str = "auto", threads: int | None = 1,
-               progress: bool = False) -> MarlTrainResult:
+               backend: str = "auto", threads: int | None = 1, reward: str = "individual",
+               share_params: bool = True, progress: bool = False) -> MarlTrainResult:
     """Train MAPPO (critic on local features + global state) or IPPO (local critic).
 
     Args:
@@ -127,13 +128,16 @@ def train_marl(algo: str = "mappo", scenario: Any = "scenario1", w: float = 0.5,
         features: what the actor sees (messages, code); hidden: network widths.
         landscapes: "random" or a family: regime (b), a fresh (f, g, w) per env and episode.
         world: sync world (default 60 s, loops every 0.1 s). backend: see make_train_env.
+        reward: the env's reward mode, ``"individual"`` (Pi_n, the paper's), ``"team"`` or
+            ``"difference"`` (:mod:`swarm_ta_env.rewards`).
+        share_params: one actor for every robot (True) or one parameter set per robot.
         threads: torch AND numba threads while training (restored after); None leaves them.
             Default 1: their two OpenMP pools contend for the cores otherwise (measured 10x
             slower on a loaded 2-core machine with 2 + 2 threads).
     """
     with thread_limit(threads):
         return _train(algo, scenario, w, out, ppo, seed, features, hidden, landscapes, world, backend,
-                      progress)
+                      progress, check_reward_mode(reward), bool(share_params))
 
 
 @contextmanager
@@ -158,7 +162,7 @@ def thread_limit(threads: int | None = 1) -> Iterator[None]:
 def _train(algo: str, scenario: Any, w: float, out: str | Path | None, ppo: PPOSettings | None,
            seed: int, features: FeatureSettings | None, hidden: tuple[int, ...],
            landscapes: str | LandscapeFamily | None, world: WorldConfig | None, backend: str,
-           progress: bool) -> MarlTrainResult:
+           progress: bool, reward: str = "individual", share_params: bool = True) -> MarlTrainResult:
     check_choice("algo", algo, ALGOS)
     check_range("seed", seed, 0, integer=True)
     ppo = ppo or PPOSettings()
@@ -171,12 +175,13 @@ def _train(algo: str, scenario: Any, w: float, out: str | Path | None, ppo: PPOS
     rho_scale = float(getattr(probe, "rho_scale", 1.0))
     features = FeatureSettings(**{**features.to_dict(), "rho_scale": rho_scale})
     env = make_train_env(ppo.n_envs, scenario, w, world=world, landscapes=landscapes, seed=seed,
-                         features=features, backend=backend)
+                         features=features, backend=backend, reward=reward)
     base = getattr(env, "base_env", env)
     obs_shape = env.observation_spec["robots", "observation"].shape
     n_robots, obs_dim = obs_shape[-2], obs_shape[-1]
     state_dim = env.observation_spec[STATE_KEY].shape[-1] if algo == "mappo" else 0
-    net = NetSettings(hidden=hidden, state_dim=state_dim)
+    net = NetSettings(hidden=hidden, state_dim=state_dim, share_params=share_params,
+                      n_agents=0 if share_params else int(n_robots))
     actor = make_actor(features, net)
     critic = make_critic(algo, features, net)
     policy = TensorDictSequential(actor, make_action_writer())
@@ -234,7 +239,7 @@ def _train(algo: str, scenario: Any, w: float, out: str | Path | None, ppo: PPOS
         bar.close()
     scen_name = None if landscapes is not None else make_scenario(scenario).name
     checkpoint = {
-        "format": FORMAT, "version": FORMAT_VERSION, "algo": algo,
+        "format": FORMAT, "version": FORMAT_VERSION, "algo": algo, "reward": reward,
         "features": features.to_dict(), "net": net.to_dict(), "ppo": ppo.to_dict(),
         "rho_scale": rho_scale, "n_robots": int(n_robots), "obs_dim": int(obs_dim), "seed": int(seed),
         "trained_on": "random landscapes" if landscapes is not None else f"{scen_name} w={w:g}",
