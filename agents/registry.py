@@ -2,7 +2,9 @@
 
 ``make_policy("biobjective_ee", sigma_exp=0.05)``; ``make_policy("sb3:model.zip")`` loads a
 trained stable-baselines3 model (needs the ``rl`` extra); ``make_policy("torchrl:model.pt")`` a
-MAPPO / IPPO model of :mod:`agents.learned.marl` (needs the ``marl`` extra); any other name is a
+MAPPO / IPPO model of :mod:`agents.learned.marl` (needs the ``marl`` extra);
+``make_policy("cmaes:model.npz")`` a CMA-ES neuroevolved network of :mod:`agents.learned.neuroevo`
+(needs the ``marl`` extra and ``cma``); any other name is a
 user plug-in, ``"package.module:factory"`` or a name registered in the ``swarm_ta.policies``
 entry-point group (:mod:`agents.plugins`; loading one runs its code). The rule-based algorithms
 are listed once, in :data:`agents.rule_based.RULES`; ``POLICIES`` and ``PAPER_ALGORITHMS``
@@ -22,7 +24,9 @@ from agents.rule_based import PAPER_ALGORITHMS, RULES, RuleBasedPolicy
 POLICIES: dict[str, Callable[..., Policy]] = {name: partial(RuleBasedPolicy, name) for name in RULES}
 SB3_PREFIX = "sb3:"
 TORCHRL_PREFIX = "torchrl:"
-__all__ = ["PAPER_ALGORITHMS", "POLICIES", "SB3_PREFIX", "TORCHRL_PREFIX", "make_policy", "policy_names"]
+CMAES_PREFIX = "cmaes:"
+__all__ = ["CMAES_PREFIX", "PAPER_ALGORITHMS", "POLICIES", "SB3_PREFIX", "TORCHRL_PREFIX", "make_policy",
+           "policy_names"]
 
 
 def policy_names() -> list[str]:
@@ -44,6 +48,10 @@ def make_policy(name: str | Policy, **kwargs: Any) -> Policy:
         from agents.learned.marl.policy import load_torchrl_policy  # optional marl extra
 
         return load_torchrl_policy(name[len(TORCHRL_PREFIX):], **kwargs)
+    if isinstance(name, str) and name.startswith(CMAES_PREFIX):
+        from agents.learned.neuroevo.policy import load_cmaes_policy  # optional marl extra
+
+        return load_cmaes_policy(name[len(CMAES_PREFIX):], **kwargs)
     if name not in POLICIES:
         # plug-ins: imported here, not at module level (a plug-in may import this module)
         from agents.plugins import is_plugin_name, make_plugin_policy
@@ -51,6 +59,6 @@ def make_policy(name: str | Policy, **kwargs: Any) -> Policy:
         if isinstance(name, str) and is_plugin_name(name):
             return make_plugin_policy(name, **kwargs)
         raise ValueError(f"unknown algorithm {name!r}; known: {', '.join(POLICIES)}, sb3:MODEL.zip, "
-                         "torchrl:MODEL.pt, package.module:factory, or a swarm_ta.policies "
+                         "torchrl:MODEL.pt, cmaes:MODEL.npz, package.module:factory, or a swarm_ta.policies "
                          "entry-point name")
     return POLICIES[name](**kwargs)

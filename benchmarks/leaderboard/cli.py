@@ -144,9 +144,9 @@ def run_benchmark(algorithms: list[str] | tuple[str, ...], out: str | Path, *,
 def write_outputs(board: pd.DataFrame, scores: pd.DataFrame, suite: Suite, out: Path,
                   variant: str, seeds: int, duration_s: float) -> list[Path]:
     """leaderboard.csv / .md / .png / .pdf and scores.parquet, each written atomically."""
-    from agents.cli import atomic_path
     from benchmarks.leaderboard.figure import draw_leaderboard
     from benchmarks.leaderboard.scoring import markdown
+    from swarm_ta_env.files import atomic_path
 
     paths = [out / name for name in OUTPUT_FILES]
     csv, md, png, pdf, parquet = paths
