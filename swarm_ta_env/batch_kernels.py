@@ -183,11 +183,24 @@ class Launcher:
     """Calls one batch kernel with an engine's arrays, skipping numba's per-call typing once
     the kernel is compiled for their types (an engine's arrays never change type). Typing the
     19 arrays of a batch costs about 2 us per call, more than a tick of 20 robots; the
-    compiled entry point takes the arrays as one tuple."""
+    compiled entry point takes the arrays as one tuple.
+
+    Pickles as the kernel's name in this module: the compiled entry point (a numba closure)
+    cannot be pickled, and is looked up again on the first call after loading."""
 
     def __init__(self, kernel: Any) -> None:
+        name = getattr(getattr(kernel, "py_func", None), "__name__", None)
+        if name is None or globals().get(name) is not kernel:
+            raise ValueError(f"Launcher needs a kernel of {__name__}, got {kernel!r}")
         self.kernel = kernel
         self.entry: Any = None
+
+    def __getstate__(self) -> dict[str, str]:
+        return {"kernel": self.kernel.py_func.__name__}
+
+    def __setstate__(self, state: dict[str, str]) -> None:
+        self.kernel = globals()[state["kernel"]]
+        self.entry = None
 
     def __call__(self, *args: Any, arrays: tuple) -> None:
         """``kernel(*args, *arrays)``."""

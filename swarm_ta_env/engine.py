@@ -14,6 +14,10 @@ controller acts::
 or, for a compiled policy (:mod:`swarm_ta_env.ticks`), whole ticks in one kernel:
 ``engine.run(policy_record)``. Every adapter (PettingZoo, SB3, the rule-based runner) is a
 thin layer on these calls.
+
+An engine pickles (pickle, cloudpickle) in any state, inside a tick too: its arrays travel, the
+kernels' compiled entry points do not (they are looked up again on load), and the copy goes on
+with the same run bit for bit.
 """
 
 from __future__ import annotations
@@ -107,6 +111,19 @@ class SwarmEngine:
         self._tick = 0  # that tick, while in lockstep (a Python int: read every tick)
         self._in_tick = False
         self._ready = False
+
+    # ------------------------------------------------------------------ pickling
+    def __getstate__(self) -> dict[str, Any]:
+        """Everything but the kernels' argument tuple (rebuilt on load from the state); the
+        launchers pickle as their kernels' names (compiled code is never pickled)."""
+        state = self.__dict__.copy()
+        del state["_args"]
+        return state
+
+    def __setstate__(self, state: dict[str, Any]) -> None:
+        self.__dict__.update(state)
+        self.state = self.state.realigned()
+        self._args = self.state.arrays()
 
     # ------------------------------------------------------------------ stepping
     def reset(self, seeds: int | list[int] | np.ndarray, envs: list[int] | np.ndarray | None = None) -> None:

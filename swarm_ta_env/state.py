@@ -218,6 +218,16 @@ class EngineState(BatchArrays):
         """The arrays in :class:`BatchArrays` order, as the kernels take them (``*arrays``)."""
         return tuple(self)
 
+    def realigned(self) -> EngineState:
+        """A copy whose arrays each start a cache line, as :meth:`allocate` makes them (an
+        unpickled array starts wherever numpy put it)."""
+        def copy(a: np.ndarray) -> np.ndarray:
+            out = zeros_aligned(a.shape, a.dtype)
+            out[...] = a
+            return out
+
+        return type(self)(*(copy(a) for a in self))
+
 
 CACHE_LINE = 64  # bytes
 
