@@ -2,6 +2,8 @@
 
 - :func:`measure_native`: the native TorchRL env (``swarm_ta_env.torchrl.make_env``), random
   actions, robot-steps per wall second (target >= 1e6 at 256 envs x 20 robots);
+- :func:`measure_action_guard`: the native env's guard on non-finite actions, as a share of
+  one ``env.step``;
 - :func:`measure_sync_decisions`: one decision per control loop in sync mode, the env's own
   ``ticks_per_step`` against TorchRL's ``FrameSkipTransform``;
 - :func:`measure_pettingzoo_env`: the PettingZoo ParallelEnv with its default (float32,
@@ -108,6 +110,41 @@ def measure_native(num_envs: int = 256, n_robots: int = 20, *, loop: str = "step
                    windows=[r * per_call for r in windows], **used)
 
 
+def measure_action_guard(num_envs: int = 256, n_robots: int = 20, *, seconds: float = 2.0,
+                         numba_threads: int | None = None,
+                         torch_threads: int | None = None) -> dict[str, Any]:
+    """The cost of the native env's guard on non-finite actions
+    (:func:`swarm_ta_env.envs.contract.check_finite_actions`: one ``isfinite`` over the
+    [B, N, 3] actions of every step) as a share of one ``env.step`` at the same size, with
+    pre-drawn random in-space actions. ``rate`` is guard time / step time (dimensionless);
+    ``guard_us`` and ``step_us`` are the two times in microseconds (best window of each)."""
+    check_range("seconds", seconds, 0)
+    from swarm_ta_env.envs.contract import check_finite_actions
+    from swarm_ta_env.torchrl import make_env
+
+    with threads(numba_threads, torch_threads) as used:
+        env = make_env(num_envs, n_robots, seed=0)
+        key = (env.group, "action")
+        td = env.reset()
+        pool = [env.rand_action(td.clone()).get(key) for _ in range(8)]
+        k = 0
+
+        def step() -> None:
+            nonlocal td, k
+            td.set(key, pool[k % len(pool)])
+            k += 1
+            td = env.step(td)["next"]
+            if bool(td["done"].any()):
+                td = env.reset()
+        steps, wall_step, _ = _timed(step, seconds / 2, 5)
+        actions = pool[0].numpy()
+        guards, wall_guard, _ = _timed(lambda: check_finite_actions(actions), seconds / 2, 100)
+    return _result(f"native/action-guard/B{num_envs}/N{n_robots}",
+                   "native TorchRL env: non-finite action guard / env.step", steps / guards,
+                   "x step time", wall_step + wall_guard, None, B=num_envs, N=n_robots,
+                   guard_us=1e6 / guards, step_us=1e6 / steps, **used)
+
+
 def measure_sync_decisions(num_envs: int = 256, n_robots: int = 20, *, seconds: float = 2.0,
                            numba_threads: int | None = None,
                            torch_threads: int | None = None) -> list[dict[str, Any]]:
@@ -203,6 +240,7 @@ def run_all(*, seconds: float = 2.0) -> list[dict[str, Any]]:
     for nt, tt in ((1, 1), (None, None)):
         for loop in ("step", "rollout"):
             out.append(measure_native(loop=loop, seconds=seconds, numba_threads=nt, torch_threads=tt))
+    out.append(measure_action_guard(seconds=seconds, numba_threads=1, torch_threads=1))
     out += measure_sync_decisions(seconds=seconds, numba_threads=1, torch_threads=1)
     out.append(measure_pettingzoo_env(seconds=seconds, numba_threads=1))
     out.append(measure_pettingzoo_wrapper(seconds=seconds, numba_threads=1, torch_threads=1))

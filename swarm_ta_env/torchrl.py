@@ -16,8 +16,13 @@ key                                shape      value
 ``("robots", "action")``           [B, N, 3]  normalized (default) or raw actions, clipped
                                               into the space; used by the robots whose
                                               loop fires
-``("robots", "reward")``           [B, N, 1]  Pi of each robot whose loop fires, else 0,
-                                              summed over the step's ``ticks_per_step``
+``("robots", "reward")``           [B, N, 1]  by ``reward`` (``"individual"``: Pi; ``"team"``:
+                                              the swarm mean of the local reward, the same
+                                              for every robot, as VMAS's shared reward;
+                                              ``"difference"``: D_n; see
+                                              :mod:`swarm_ta_env.rewards`) of each robot whose
+                                              loop fires, else 0, summed over the step's
+                                              ``ticks_per_step``
 ``"state"``                        [B, S]     the global state (PettingZoo ``state()``)
 ``"done"``, ``"terminated"``,      [B, 1]     truncation at the episode's end (terminated
 ``"truncated"``                               is always False); all envs end together
@@ -37,6 +42,10 @@ past the episode's end when the episode's ticks are not a multiple of its skip.
 Seeding (Gymnasium-like): ``set_seed(s)`` makes env b's next episode the PettingZoo env's
 ``reset(seed=s + b)`` episode, and every auto-reset after it continues env b's seed stream
 exactly as that PettingZoo env's unseeded ``reset()`` would; before any seed, OS entropy.
+
+A NaN or infinite action raises ValueError naming the env, the robot and the value (one
+``isfinite`` over the actions per step; ``swarm-ta bench`` measures its share of a step), and
+nothing is stepped. The env pickles in any state (see :class:`SwarmEngine`'s pickling).
 """
 
 from __future__ import annotations
@@ -53,6 +62,7 @@ from swarm_ta_env.config import WorldConfig, check_range
 from swarm_ta_env.engine import SwarmEngine
 from swarm_ta_env.envs import contract as C
 from swarm_ta_env.envs import encoding as E
+from swarm_ta_env.rewards import check_reward_mode, cooperative_rewards
 from swarm_ta_env.scenarios import Scenario, make_scenario
 
 __all__ = ["SwarmTorchRLEnv", "make_env"]
@@ -70,8 +80,10 @@ class SwarmTorchRLEnv(EnvBase):
                  rho_scale: float = C.DEFAULT_RHO_SCALE, rho_limit: float = C.DEFAULT_RHO_LIMIT,
                  obs_slots: int | None = None, ticks_per_step: int = 1, group: str = "robots",
                  noise_std: float | None = None, max_cycles: int | None = None,
-                 world: WorldConfig | None = None, **world_fields: Any) -> None:
+                 world: WorldConfig | None = None, reward: str = "individual",
+                 **world_fields: Any) -> None:
         check_range("num_envs", num_envs, 1, integer=True)
+        reward = check_reward_mode(reward)
         check_range("ticks_per_step", ticks_per_step, 1, integer=True)
         if not isinstance(group, str) or not group:
             raise ValueError(f"group must be a non-empty string, got {group!r}")
@@ -80,6 +92,7 @@ class SwarmTorchRLEnv(EnvBase):
             raise ValueError(f"unknown world field {unknown[0]!r}; WorldConfig fields are "
                              f"{', '.join(sorted(_WORLD_FIELDS))}")
         super().__init__(device=device, batch_size=torch.Size([int(num_envs)]))
+        self.reward_mode = reward
         self.world = C.resolve_world(world, n_robots=n_robots, max_cycles=max_cycles, **world_fields)
         self.scenario = make_scenario(scenario, C.checked_noise(noise_std))
         self.contract = C.Contract(self.world, self.scenario, w, dtype=dtype, action_mode=action_mode,
@@ -179,6 +192,7 @@ class SwarmTorchRLEnv(EnvBase):
                                "episode ended at the last step, or none was started)")
         a = tensordict.get((self.group, "action")).detach()
         A = a.cpu().numpy() if a.device.type != "cpu" else a.numpy()
+        C.check_finite_actions(A)  # NaN / inf: ValueError naming the env, the robot, the value
         A = np.clip(A, self._act_low, self._act_high)
         raw = np.ascontiguousarray(np.moveaxis(self.contract.to_raw(A), -1, 0))  # float64[3, B, N]
         x, y, rho = raw[0], raw[1], raw[2]
@@ -191,7 +205,7 @@ class SwarmTorchRLEnv(EnvBase):
                 break
             fires = e.begin_tick()
             self._fires[:] = fires
-            reward += np.where(fires, e.pi, 0.0)
+            reward += cooperative_rewards(e, self.reward_mode, fires)
         return self._output(reward=reward, done=e.dones)
 
     def _output(self, reward: np.ndarray | None, done: np.ndarray | bool) -> TensorDictBase:
@@ -224,7 +238,8 @@ def make_env(num_envs: int, n_robots: int = 20, scenario: str | Scenario = "scen
         **kwargs: ``dtype`` (np.float32 or np.float64), ``action_mode`` (``"normalized"`` or
             ``"raw"``), ``rho_scale``, ``rho_limit``, ``obs_slots``, ``ticks_per_step``,
             ``group`` (the agent group's key, default ``"robots"``), ``noise_std``,
-            ``max_cycles`` (episode length in ticks), ``world`` (a ``WorldConfig``), and any
+            ``max_cycles`` (episode length in ticks), ``world`` (a ``WorldConfig``),
+            ``reward`` (``"individual"``, ``"team"`` or ``"difference"``), and any
             ``WorldConfig`` field (``duration_s``, ``control``, ``comm_range_m``, ...).
     """
     return SwarmTorchRLEnv(num_envs, n_robots, scenario, w, seed=seed, device=device, **kwargs)

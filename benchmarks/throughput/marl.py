@@ -1,5 +1,6 @@
-"""The multi-agent RL rows of ``swarm-ta bench``: the native TorchRL env, the PettingZoo env
-and TorchRL's PettingZooWrapper (:mod:`benchmarks.bench_marl`), and MAPPO training throughput
+"""The multi-agent RL rows of ``swarm-ta bench``: the native TorchRL env (and the cost of its
+guard on non-finite actions, as a share of a step), the PettingZoo env and TorchRL's
+PettingZooWrapper (:mod:`benchmarks.bench_marl`), and MAPPO training throughput
 (:mod:`benchmarks.bench_train`), as rows of :func:`benchmarks.throughput.harness.result_row`'s
 shape. Skipped, with a row that says why, when the ``marl`` extra (torch, torchrl) is missing.
 """
@@ -31,7 +32,9 @@ def measure_marl(*, quick: bool = False, seconds: float = 1.5) -> list[dict[str,
                            available=False, reason=f"{type(exc).__name__}: {exc}")]
     secs = max(seconds, 0.3)
     rows = [_as_row(bench_marl.measure_native(loop="step", seconds=secs, numba_threads=1,
-                                              torch_threads=1), "torchrl")]
+                                              torch_threads=1), "torchrl"),
+            _as_row(bench_marl.measure_action_guard(seconds=secs, numba_threads=1,
+                                                    torch_threads=1), "torchrl")]
     if quick:
         return rows
     rows.append(_as_row(bench_marl.measure_native(loop="rollout", seconds=secs, numba_threads=1,

@@ -103,6 +103,18 @@ class EpisodeSeeds:
         return int(self._rng.integers(0, 2**63))
 
 
+def check_finite_actions(actions: np.ndarray) -> None:
+    """Raise ValueError naming the first env and robot of a batch of actions [B, N, 3] that
+    holds a NaN or an infinity, and its value (a diverging policy is then caught at the step
+    where it started, not by the non-finite observations that follow). One ``isfinite`` over
+    the batch: its cost per step is measured by ``swarm-ta bench`` (the guard row)."""
+    finite = np.isfinite(actions)
+    if finite.all():
+        return
+    b, n = (int(v) for v in np.argwhere(~finite.all(axis=-1))[0])
+    raise ValueError(f"action of robot_{n} in env {b} must be finite, got {actions[b, n].tolist()}")
+
+
 def checked_noise(noise_std: float | None) -> float | None:
     """``noise_std`` validated (None passes)."""
     if noise_std is not None:

@@ -27,3 +27,11 @@ def test_pettingzoo_figures():
     wrap = M.measure_pettingzoo_wrapper(3, seconds=0.0, min_steps=2)
     assert env["target"] is None and env["rate"] == max(env["windows"]) > 0
     assert wrap["unit"] == env["unit"] == "robot-steps/s" and wrap["rate"] > 0
+
+
+def test_action_guard_row_is_the_guard_time_over_the_step_time():
+    r = M.measure_action_guard(4, 5, seconds=0.0, numba_threads=1, torch_threads=1)
+    assert r["unit"] == "x step time" and (r["B"], r["N"]) == (4, 5)
+    assert r["rate"] == pytest.approx(r["guard_us"] / r["step_us"])
+    assert 0 < r["guard_us"] < r["step_us"]  # one isfinite over 60 numbers against a whole step
+    assert r["target"] is None and r["met"] is None
