@@ -21,7 +21,11 @@ import math
 import torch
 from tensordict.nn import TensorDictModule
 from tensordict.nn.distributions import NormalParamExtractor
-from torchrl.collectors import SyncDataCollector
+
+try:  # the tutorial's SyncDataCollector: TorchRL 0.11 renamed it Collector, 0.15 has no old name
+    from torchrl.collectors import Collector as SyncDataCollector
+except ImportError:  # TorchRL < 0.11
+    from torchrl.collectors import SyncDataCollector
 from torchrl.data.replay_buffers import ReplayBuffer
 from torchrl.data.replay_buffers.samplers import SamplerWithoutReplacement
 from torchrl.data.replay_buffers.storages import LazyTensorStorage

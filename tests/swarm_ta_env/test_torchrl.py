@@ -10,7 +10,11 @@ torch = pytest.importorskip("torch")
 pytest.importorskip("torchrl")
 
 from tensordict import TensorDict  # noqa: E402
-from torchrl.collectors import SyncDataCollector  # noqa: E402
+
+try:  # the tutorial's SyncDataCollector: TorchRL 0.11 renamed it Collector, 0.15 has no old name
+    from torchrl.collectors import Collector as SyncDataCollector
+except ImportError:  # TorchRL < 0.11
+    from torchrl.collectors import SyncDataCollector
 from torchrl.envs import FrameSkipTransform, TransformedEnv  # noqa: E402
 from torchrl.envs.libs.pettingzoo import PettingZooWrapper  # noqa: E402
 from torchrl.envs.utils import check_env_specs  # noqa: E402
