@@ -1,13 +1,12 @@
-"""``swarm-ta run`` and ``swarm-ta animate``: one experiment cell, or one episode as a GIF.
+"""``swarm-ta run`` and ``swarm-ta animate``: one experiment cell, or one episode as a GIF / MP4.
 
 ``run`` calls :func:`agents.loop.run_episodes` for K seeds and prints each metric's mean and
 95% confidence interval (or, with ``--json``, one JSON object and nothing else on stdout);
 ``--out`` saves the per-run rows (CSV / Parquet), ``--trajectory`` re-runs the first seed
 recording every genome and draws the paper's Fig. 8-9 (:mod:`agents.plots`).
 
-``animate`` steps one environment of :class:`SwarmEngine` tick by tick (the cycle of
-:func:`agents.loop.run_engine`), drawing a frame every K ticks with
-:class:`swarm_ta_env.render.SwarmRenderer` into an animated GIF (Pillow).
+``animate`` runs one environment and draws a frame every K ticks into a GIF or an MP4
+(:mod:`agents.animation`).
 
 Bad input raises ``ValueError`` naming the option, the value and the allowed range; the
 ``swarm-ta`` dispatcher prints it on one line and exits with status 2.
@@ -18,16 +17,20 @@ from __future__ import annotations
 import argparse
 import json
 import math
-import os
 import sys
-import tempfile
 import zipfile
-from collections.abc import Callable, Iterator
-from contextlib import contextmanager
+from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
-from agents.base import LoopView, Policy
+from agents.animation import (
+    ANIMATION_FORMATS,
+    FRAMES_PER_SIM_SECOND,
+    MAX_FRAMES,
+    check_animation_output,
+    write_animation,
+)
+from agents.base import Policy
 from agents.loop import EpisodeResults, run_episodes
 from agents.registry import SB3_PREFIX, make_policy, policy_names
 from swarm_ta_env import layout as L
@@ -39,19 +42,15 @@ from swarm_ta_env.config import (
     check_range,
     resolve_arena_side,
 )
-from swarm_ta_env.engine import SwarmEngine
+from swarm_ta_env.files import atomic_path
 from swarm_ta_env.metrics import METRIC_NAMES
 from swarm_ta_env.scenarios import Scenario, make_scenario, scenario_names
 
 ROW_FORMATS = (".csv", ".parquet")
 FIGURE_FORMATS = (".png", ".pdf", ".svg")
-ANIMATION_FORMATS = (".gif",)
 # option dest -> WorldConfig field
 WORLD_OPTIONS = {"n_robots": "n_robots", "comm_range": "comm_range_m", "dt": "dt_s",
                  "duration": "duration_s", "message_model": "message_model", "control": "control"}
-FRAMES_PER_SIM_SECOND = 10.0  # default frame spacing of animate: one frame per 0.1 s simulated
-MAX_FRAMES = 200  # default cap on the frames of one GIF (the spacing grows for long episodes)
-ANIMATION_DPI = 80
 
 
 # ---------------------------------------------------------------------------- shared options
@@ -131,20 +130,6 @@ def check_output(option: str, path: str, allowed: tuple[str, ...]) -> Path:
     if not p.parent.is_dir():
         raise ValueError(f"{option}: directory {str(p.parent)!r} does not exist")
     return p
-
-
-@contextmanager
-def atomic_path(path: Path) -> Iterator[str]:
-    """A temporary file beside ``path`` (same extension) that replaces ``path`` only when the
-    block ends without error."""
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.stem}.", suffix=path.suffix)
-    os.close(fd)
-    try:
-        yield tmp
-        os.replace(tmp, path)
-    finally:
-        if os.path.exists(tmp):
-            os.remove(tmp)
 
 
 # ---------------------------------------------------------------------------- run
@@ -262,24 +247,20 @@ def write_rows(results: EpisodeResults, path: Path) -> None:
 def register_animate(subparsers: argparse._SubParsersAction) -> None:
     """Add ``swarm-ta animate``."""
     p = subparsers.add_parser(
-        "animate", help="write an animated GIF of one episode",
-        description="Run one episode and write an animated GIF: the arena with robots coloured "
-                    "by genome, and xbar(t) against the optimum of g.")
+        "animate", help="write an animated GIF or MP4 of one episode",
+        description="Run one episode and write an animation (GIF, or MP4 when ffmpeg is on PATH): "
+                    "the arena with robots coloured by genome and their links, and xbar(t) "
+                    "against the optimum of g.")
     _add_cell_options(p)
     p.add_argument("--seed", type=int, default=0, help="seed of the episode (default 0)")
-    p.add_argument("--fps", type=float, default=10.0, help="GIF frames per second (default 10)")
-    p.add_argument("--every", type=int, default=None,
+    p.add_argument("--fps", type=float, default=10.0,
+                   help="playback frames per second of wall-clock time (default 10)")
+    p.add_argument("--every", type=int, default=None, metavar="K",
                    help=f"keep a frame every K ticks (default: {FRAMES_PER_SIM_SECOND:g} frames per "
                         f"simulated second, at most {MAX_FRAMES} frames)")
-    p.add_argument("--out", required=True, metavar="FILE.gif", help="the GIF to write")
+    p.add_argument("--out", required=True, metavar="FILE.gif|FILE.mp4",
+                   help="the animation to write; its suffix picks the format (.mp4 needs ffmpeg)")
     p.set_defaults(func=animate_command)
-
-
-def default_frame_every(n_ticks: int, dt_s: float) -> int:
-    """Ticks between frames: 1 / FRAMES_PER_SIM_SECOND s of simulated time, spaced further
-    apart when that would give more than MAX_FRAMES frames."""
-    every = max(1, round(1.0 / (FRAMES_PER_SIM_SECOND * dt_s)))
-    return max(every, math.ceil(n_ticks / (MAX_FRAMES - 2)))
 
 
 def animate_command(args: argparse.Namespace) -> int:
@@ -290,66 +271,12 @@ def animate_command(args: argparse.Namespace) -> int:
     if args.every is not None:
         check_range("--every", args.every, 1, integer=True)
     out = check_output("--out", args.out, ANIMATION_FORMATS)
+    check_animation_output("--out", out)
     world = world_from_args(args)
     scen = scenario_from_args(args)
     policy = policy_from_args(args)
-    n_frames = write_animation(policy, scen, args.w, world, args.seed, out, fps=args.fps,
-                               every=args.every)
+    with atomic_path(out) as tmp:
+        n_frames = write_animation(policy, scen, args.w, world, args.seed, Path(tmp), fps=args.fps,
+                                   every=args.every)
     print(f"wrote {n_frames} frames to {out}")
     return 0
-
-
-def write_animation(policy: Policy, scenario: Scenario, w: float, world: WorldConfig, seed: int,
-                    path: Path, fps: float = 10.0, every: int | None = None,
-                    progress: bool = True) -> int:
-    """Run one episode and write it as an animated GIF; returns the number of frames.
-
-    Frames show ticks 0, every, 2 every, ... and the episode's last tick; ``fps`` is the playback
-    rate of the GIF (frames per second of wall-clock time). Each frame is the RGB image that
-    :meth:`SwarmRenderer.draw` renders; Pillow writes them (the call matplotlib's PillowWriter
-    makes), since PillowWriter.grab_frame would render every frame a second time.
-    """
-    import numba
-
-    threads = numba.get_num_threads()
-    numba.set_num_threads(1)  # one environment: parallel kernel launches only cost wake-ups
-    try:
-        return _write_animation(policy, scenario, w, world, seed, path, fps, every, progress)
-    finally:
-        numba.set_num_threads(threads)
-
-
-def _write_animation(policy: Policy, scenario: Scenario, w: float, world: WorldConfig, seed: int,
-                     path: Path, fps: float, every: int | None, progress: bool) -> int:
-    from PIL import Image
-    from tqdm import tqdm
-
-    from swarm_ta_env.render import SwarmRenderer
-
-    engine = SwarmEngine(world, scenario, w, 1, record_series=True)
-    every = default_frame_every(engine.n_ticks, world.dt_s) if every is None else int(every)
-    n_frames = engine.n_ticks // every + 1 + (engine.n_ticks % every > 0)
-    engine.reset([seed])
-    policy.reset(1, engine.n_robots, [seed])
-    view = LoopView.from_engine(engine)
-    renderer = SwarmRenderer("rgb_array", world, engine.scenario)
-    frames: list[Image.Image] = []
-    with tqdm(total=n_frames, desc=f"{policy.name} frames", unit="frame", file=sys.stderr,
-              disable=not progress) as bar:
-        try:
-            for k in range(engine.n_ticks + 1):
-                if k > 0:
-                    engine.begin_tick()
-                    engine.end_tick(*policy.act(view))
-                if k % every and k < engine.n_ticks:
-                    continue
-                rgb = renderer.draw(engine.positions[0], engine.headings[0], engine.genomes[0],
-                                    engine.state.series[0, L.S_XBAR, : k + 1], engine.time_s)
-                frames.append(Image.fromarray(rgb).convert("P", palette=Image.Palette.ADAPTIVE))
-                bar.update()
-        finally:
-            renderer.close()
-    with atomic_path(path) as tmp:
-        frames[0].save(tmp, format="GIF", save_all=True, append_images=frames[1:],
-                       duration=max(10, round(1000.0 / fps)), loop=0, disposal=1)
-    return len(frames)

@@ -113,6 +113,10 @@ def _notes(m: dict[str, Any]) -> str:
     if m.get("host_before") and m.get("host_after"):
         parts.append(f"host python loop {m['host_before']['python_ms']:.0f}/"
                      f"{m['host_after']['python_ms']:.0f} ms before/after")
+    if "frames" in m:
+        parts.append(f"{m['frames']} frames")
+    if "guard_us" in m:
+        parts.append(f"guard {m['guard_us']:.3g} us of a {m['step_us']:.3g} us step")
     if "policy_fraction" in m:
         parts.append(f"policy {100 * m['policy_fraction']:.0f}% of time")
     if m.get("wall_s") and m.get("cpu_s") and math.isfinite(m["cpu_s"]) and m["unit"] != "s":

@@ -6,6 +6,7 @@ Split by concern: :mod:`~benchmarks.throughput.harness` (the result row, machine
 :mod:`~benchmarks.throughput.estimates` (a Table-1 cell, the reproduction estimate),
 :mod:`~benchmarks.throughput.compile_probe` (cold compilation),
 :mod:`~benchmarks.throughput.startup` (command start-up, cached-kernel loading),
+:mod:`~benchmarks.throughput.animation` (``swarm-ta animate``: a 60 s GIF, ms per frame),
 :mod:`~benchmarks.throughput.scaling` (cost per robot-tick vs N, memory, 1e5 and 1e6 robots);
 :func:`run_all` runs them all.
 
@@ -34,6 +35,7 @@ from collections.abc import Callable
 from typing import Any
 
 from agents.registry import PAPER_ALGORITHMS
+from benchmarks.throughput.animation import measure_animation
 from benchmarks.throughput.compile_probe import measure_compile
 from benchmarks.throughput.estimates import measure_experiment, reproduction_episodes
 from benchmarks.throughput.harness import host_speed, machine_info, numba_threads, result_row
@@ -66,10 +68,10 @@ from swarm_ta_env.config import check_range
 __all__ = ["GRID_B", "GRID_N", "PAPER_ALGORITHMS", "PATHS", "QUICK_GRID_B", "QUICK_GRID_N",
            "TARGET_COST_RATIO_MAX", "TARGET_EE_N20_B1024", "TARGET_HELP_S_MAX", "TARGET_PETTINGZOO",
            "TARGET_REPRODUCTION_S_MAX", "TARGET_RUN_ONE_SEED_S_MAX", "TARGET_STATIC_N20_B1024",
-           "cost_ratios", "host_speed", "machine_info", "measure_compile", "measure_engine",
-           "measure_experiment", "measure_grid", "measure_kernel_load", "measure_marl", "measure_pettingzoo",
-           "measure_policy_cost", "measure_startup", "numba_threads", "reproduction_episodes",
-           "result_row", "run_all", "run_scaling"]
+           "cost_ratios", "host_speed", "machine_info", "measure_animation", "measure_compile",
+           "measure_engine", "measure_experiment", "measure_grid", "measure_kernel_load", "measure_marl",
+           "measure_pettingzoo", "measure_policy_cost", "measure_startup", "numba_threads",
+           "reproduction_episodes", "result_row", "run_all", "run_scaling"]
 
 
 def run_all(*, quick: bool = False, seconds: float | None = None, compile_cold: bool | None = None,
@@ -79,9 +81,10 @@ def run_all(*, quick: bool = False, seconds: float | None = None, compile_cold: 
     Full: the static grid B in {1, 64, 1024} x N in {20, 200, 2000} on both paths, cost ratios,
     the fused B = 1024, N = 20 cell on one thread (parallel efficiency), bi-objective EE at
     B = 1024, N = 20, PettingZoo, the native TorchRL env and MAPPO training
-    (:mod:`~benchmarks.throughput.marl`; quick: the native env only), start-up
+    (:mod:`~benchmarks.throughput.marl`; quick: the native env and its action guard), start-up
     (``swarm-ta --help``, a one-seed ``run``, loading the cached kernels; 5 fresh processes
-    each), a Table-1 cell and the reproduction estimate (in process, and one numba thread per
+    each), ``swarm-ta animate`` (quick: ms per frame only), a Table-1 cell and the
+    reproduction estimate (in process, and one numba thread per
     worker process), cold compilation (``compile_cold``;
     default: not with ``quick``). ``quick``: B in {1, 64} x N in {20, 200}, EE at B = 64,
     0.1 s cells, one process per start-up figure, a 5-seed x 10 s cell (a few seconds). Both
@@ -109,6 +112,8 @@ def run_all(*, quick: bool = False, seconds: float | None = None, compile_cold: 
     note("start-up")
     measurements += measure_startup(repeats=1 if quick else 5)
     measurements.append(measure_kernel_load(repeats=1 if quick else 5))
+    note("animation")
+    measurements += measure_animation(quick=quick)
     note("Table-1 cell")
     if quick:
         measurements += measure_experiment(5, 10.0, repeats=1)

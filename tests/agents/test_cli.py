@@ -287,15 +287,17 @@ def test_animate_writes_one_frame_every_k_ticks(capsys, tmp_path, every, expecte
     assert not np.array_equal(frames[0], frames[-1])  # robots moved / xbar grew
 
 
-def test_default_frame_spacing_caps_the_frame_count():
-    assert cli.default_frame_every(100, 0.01) == 10  # 10 frames per simulated second
-    for n_ticks, dt in ((6000, 0.01), (60000, 0.01), (3000, 0.02)):
-        every = cli.default_frame_every(n_ticks, dt)
-        assert every * dt >= 0.1 - 1e-12
-        assert n_ticks // every + 2 <= cli.MAX_FRAMES  # the last tick may add one frame
+def test_animate_mp4_without_ffmpeg_is_a_one_line_error_naming_the_suffix(capsys, tmp_path, monkeypatch):
+    import agents.animation
+
+    monkeypatch.setattr(agents.animation, "ffmpeg_path", lambda: None)
+    rc, out, err = invoke(capsys, "animate", *CELL, "--out", str(tmp_path / "run.mp4"))
+    assert rc == 2 and out == "" and "Traceback" not in err
+    assert "'.mp4' needs ffmpeg" in err.strip().splitlines()[-1]
+    assert list(tmp_path.iterdir()) == []
 
 
-@pytest.mark.parametrize("extra, token", [(["--out", "{tmp}/run.mp4"], ".gif"),
+@pytest.mark.parametrize("extra, token", [(["--out", "{tmp}/run.avi"], ".avi"),
                                           (["--every", "0"], "--every"),
                                           (["--fps", "0"], "--fps"),
                                           (["--seed", "-2"], "--seed")])
