@@ -30,11 +30,13 @@ COMMANDS: dict[str, Command] = {
                     "run one episode of each paper algorithm and print its metrics"),
     "run": Command("agents.cli:register_run",
                    "run K seeded episodes of one algorithm and print mean and 95%% CI per metric"),
-    "animate": Command("agents.cli:register_animate", "write an animated GIF of one episode"),
+    "animate": Command("agents.cli:register_animate", "write an animated GIF or MP4 of one episode"),
     "bench": Command("benchmarks.cli:register",
                      "measure simulator throughput (robot-ticks/s) against the targets"),
     "pareto": Command("swarm_ta_env.pareto.cli:register",
                       "Pareto front of local vs global fitness (exact and/or NSGA-II)"),
+    "deviation": Command("swarm_ta_env.pareto.cli:register_deviation",
+                         "one robot leaving the consensus: team gain and each reward's payment (analytic)"),
     "experiment": Command("benchmarks.experiments.cli:register_experiment",
                           "run one experiment (resumable) and draw its figures"),
     "reproduce": Command("benchmarks.experiments.cli:register_reproduce",
@@ -44,9 +46,11 @@ COMMANDS: dict[str, Command] = {
     "train": Command("agents.learned.cli:register_train", "train a learned (SB3) swarm policy"),
     "train-marl": Command("agents.learned.marl.cli:add_parser",
                           "train a MAPPO / IPPO swarm policy (TorchRL)"),
+    "train-cmaes": Command("agents.learned.neuroevo.cli:add_parser",
+                           "evolve a shared MLP swarm policy by CMA-ES on team fitness (neuroevolution)"),
     "rl-vs-ee": Command("benchmarks.experiments.rl_vs_ee_marl:add_parser",
-                        "learned policies (SB3 PPO, MAPPO, IPPO, with and without messages) vs the "
-                        "four EE algorithms, two regimes"),
+                        "learned policies (MAPPO, IPPO with individual / team / difference rewards and "
+                        "symmetry breakers, CMA-ES) vs the four EE algorithms"),
     "benchmark": Command("benchmarks.leaderboard.cli:add_parser",
                          "score policies on the task suite (normalised by F*) and write a leaderboard"),
 }

@@ -15,6 +15,7 @@ from __future__ import annotations
 
 import json
 import math
+import os
 from pathlib import Path
 from typing import Any
 
@@ -24,7 +25,7 @@ from agents.loop import ci_columns
 from swarm_ta_env.scenarios import make_scenario
 
 METRICS = ("peak_total", "mean_total", "optimality_gap", "final_genome_std")
-SUMMARY_METRICS = (*METRICS, "two_groups")
+SUMMARY_METRICS = (*METRICS, "two_groups", "near_peak_1", "near_peak_2")
 GROUP_GAP = 0.2
 MIN_GROUP = 2
 GROUP_STD = 0.1
@@ -70,13 +71,15 @@ def summarise(rows: list[dict[str, Any]]) -> list[dict[str, Any]]:
         sel = [r for r in rows if (r["scenario"], r["w"], r["algorithm"], r["regime"], r["mode"]) == key]
         entry: dict[str, Any] = dict(zip(("scenario", "w", "algorithm", "regime", "mode"), key, strict=True))
         entry["runs"] = len(sel)
-        entry.update(ci_columns(sel, SUMMARY_METRICS))
+        for tag in ("reward", "symmetry", "trainer"):
+            entry[tag] = sel[0].get(tag)
+        entry.update(ci_columns(sel, [m for m in SUMMARY_METRICS if m in sel[0]]))
         out.append(entry)
     return out
 
 
 def _fmt(e: dict[str, Any], m: str, digits: int = 2) -> str:
-    if m not in e:
+    if m not in e or e[m] is None or (isinstance(e[m], float) and math.isnan(e[m])):
         return "n/a"
     return f"{e[m]:.{digits}f} [{e[m + '_ci_low']:.{digits}f}, {e[m + '_ci_high']:.{digits}f}]"
 
@@ -131,20 +134,35 @@ def conclusion(summary: list[dict[str, Any]], scenario: str = "scenario2", w: fl
 def markdown(summary: list[dict[str, Any]], training: dict[str, dict[str, Any]], cfg: dict[str, Any],
              wall_s: float, train_wall_s: float) -> str:
     """The ``rl_vs_ee.md`` section."""
-    lines = ["## Learned policies vs embodied evolution (`rl_vs_ee`, v2: MAPPO, IPPO, messages)", "",
-             "Every learned policy is one network shared by all robots, trained in sync mode (one decision "
+    lines = ["## Learned policies vs embodied evolution (`rl_vs_ee`: cooperative MARL and neuroevolution)",
+             "",
+             "The grid (scenario 2, w = 0.5): MAPPO and IPPO trained on each reward (individual Pi_n, team "
+             "T = mean of the local rewards, difference D_n = G - G_{-n}; `swarm_ta_env.rewards`) with each "
+             "symmetry breaker (no code, a random per-robot code, an evenly spaced code (k + 0.5) / N over a "
+             "random permutation, or one parameter set per robot), and CMA-ES evolving one shared MLP on "
+             "team fitness (without and with the even code); all act on the genome only, all at the same "
+             "budget in robot transitions. Every learned policy is trained in sync mode (one decision "
              "per control loop) and tested like the EE algorithms: async mode, "
              f"{cfg['duration_s']:g} s, {cfg['seeds']} seeds (the same for every policy), mean [95% CI]. "
-             "sb3_ppo: stable-baselines3 PPO on 17 hand-made features, genome only. mappo_* / ippo_*: "
-             "TorchRL MAPPO (critic on local features + global state) and IPPO (local critic); *_msg act "
-             "on [x, y, rho] and see the neighbours' (y, rho); *_genome act on x only; mappo_code adds a "
-             "per-robot random code drawn at reset. Regime (a): trained on the cell; (b): trained on "
-             "random landscapes only. Action: the mean, or sampled from the policy's Gaussian. "
+             "MAPPO: critic on local features + the global state; IPPO: local critic; the actor sees one "
+             "robot's local features (and its code) only. Budget: "
+             f"{_budget(cfg):,} "
+             "robot transitions per cell model (MARL: iterations x envs x loops x N; CMA-ES: popsize x "
+             f"{cfg.get('cmaes_episode_s', 0):g} s episodes x the loops the engine counted), twice that on "
+             "random landscapes; the MARL curves flatten within it (`rl_vs_ee_curves.png`), CMA-ES's still "
+             "rise. Regime (a): trained on the cell; (b): trained on random landscapes only, never on a "
+             "paper cell. Action: the mean, or sampled from the policy's Gaussian (CMA-ES: deterministic). "
+             "Near peak k of f: share of robots within 0.1 of f's k-th highest peak at the end. "
              f"Two groups (fraction of runs): the final genomes cut at their largest gap (>= {GROUP_GAP:g}) "
              f"form two clusters of >= {MIN_GROUP} robots and std <= {GROUP_STD:g} each. Consensus bound: "
              "the best total with one shared genome. Mean total fitness is a time average over the "
              "episode; peak total F(t*) its maximum; optimality gap = F*(w) - peak total.", ""]
+    grid_cells = {tuple(c) for key in ("grid_cells", "control_cells") for c in cfg.get(key, ())}
+    lines += analytic_answer(sorted(grid_cells, key=lambda c: c[0], reverse=True))
     for scen, w in dict.fromkeys((e["scenario"], e["w"]) for e in summary):
+        if (scen, w) in grid_cells:
+            lines += pivot_table(summary, scen, w) + grid_table(summary, scen, w)
+            continue
         lines += [f"### {scen}, w = {w:g}, F*(w) = {best_total(scen, w):.2f}, consensus bound = "
                   f"{consensus_bound(scen, w):.2f}", "",
                   "| policy | regime | action | peak total | mean total / s | optimality gap | "
@@ -166,9 +184,78 @@ def markdown(summary: list[dict[str, Any]], training: dict[str, dict[str, Any]],
         lines.append(f"| {name} | {t['trained_on']} | {t['timesteps']:,} | {t['wall_s']:.0f} | "
                      f"{t['transitions_per_s']:,.0f} |")
     lines += ["", f"Wall time: {wall_s:.0f} s in all ({train_wall_s:.0f} s training or loading models), "
-              "on a 2-core machine shared with other jobs (contended). Learning curves: "
-              "`rl_vs_ee_curves.png`.", ""]
+              f"{cfg.get('workers', 1)} worker processes (one torch and one numba thread each) on "
+              f"{os.cpu_count()} cores; models found in DIR/models with matching settings are loaded, "
+              "not trained. Learning curves: `rl_vs_ee_curves.png`.", ""]
     return "\n".join(lines)
+
+
+def _budget(cfg: dict[str, Any]) -> int:
+    """Robot transitions of one cell model: iterations x envs x loops per iteration x N."""
+    return int(cfg.get("marl_iterations_fixed", 0) * cfg.get("n_envs", 0) * cfg.get("rollout_steps", 0)
+               * cfg.get("n_robots", 20))
+
+
+def analytic_answer(cells: list[tuple[str, float]]) -> list[str]:
+    """Before training: the one-robot deviation answer of each grid cell
+    (:mod:`swarm_ta_env.pareto.deviation`), what it predicts for each reward."""
+    if not cells:
+        return []
+    from swarm_ta_env.pareto.deviation import deviation_cell, markdown_table
+
+    rows = [deviation_cell(scen, w, model) for scen, w in cells for model in ("well-mixed", "local")]
+    return ["### Before training: the analytic answer", "",
+            "Every robot at the consensus x_c; one robot moves to x'. Delta G: the team objective's "
+            "change (a total over robots); the team reward pays the mover Delta G / N, the difference "
+            "reward Delta G, the individual reward Delta Pi_n (`swarm-ta deviation`; the full table and "
+            "its formulas are in the report's section of that name).", "", markdown_table(rows), ""]
+
+
+def pivot_table(summary: list[dict[str, Any]], scen: str, w: float) -> list[str]:
+    """Reward x symmetry breaker, one cell per algorithm: mean total (mean action) and the share
+    of runs in two groups, so what blocks a split reads off one table."""
+    cell = [e for e in summary if (e["scenario"], e["w"]) == (scen, w) and e["regime"] == "(a) this cell"
+            and e["mode"] == "mean" and e.get("reward")]
+    algos = list(dict.fromkeys(str(e["algorithm"]).split("_")[0] for e in cell))
+    syms = [s for s in ("none", "random", "even", "unshared") if any(e.get("symmetry") == s for e in cell)]
+    if not cell or not syms:
+        return []
+    lines = [f"#### {scen}, w = {w:g}: mean total (two groups) by reward and symmetry breaker", "",
+             "| algorithm | reward | " + " | ".join(syms) + " |", "|---|---|" + "---|" * len(syms)]
+    for algo in algos:
+        for reward in ("individual", "team", "difference"):
+            row = []
+            for sym in syms:
+                e = next((e for e in cell if str(e["algorithm"]).startswith(algo + "_")
+                          and e.get("reward") == reward and e.get("symmetry") == sym), None)
+                row.append("-" if e is None else f"{e['mean_total']:.2f} ({100 * e['two_groups']:.0f}%)")
+            if any(r != "-" for r in row):
+                lines.append(f"| {algo} | {reward} | " + " | ".join(row) + " |")
+    ee = next((e for e in summary
+               if (e["scenario"], e["w"]) == (scen, w) and e["algorithm"] == "biobjective_ee"), None)
+    if ee is not None:
+        lines += ["", f"Bi-objective EE: {ee['mean_total']:.2f} ({100 * ee['two_groups']:.0f}%); "
+                      f"consensus bound {consensus_bound(scen, w):.2f}, F*(w) = {best_total(scen, w):.2f}."]
+    return [*lines, ""]
+
+
+def grid_table(summary: list[dict[str, Any]], scen: str, w: float) -> list[str]:
+    """The grid's table of one cell: EE first, then each learned policy with its training
+    reward, symmetry breaker and action mode."""
+    cell = [e for e in summary if (e["scenario"], e["w"]) == (scen, w)]
+    lines = [f"### {scen}, w = {w:g}: the grid (F*(w) = {best_total(scen, w):.2f}, consensus bound = "
+             f"{consensus_bound(scen, w):.2f})", "",
+             "| policy | reward | symmetry breaker | regime | action | mean total / s | optimality gap | "
+             "final genome std | near peak 1 of f | near peak 2 of f | two groups |",
+             "|---|---|---|---|---|---|---|---|---|---|---|"]
+    for e in cell:
+        reward = e.get("reward") or "-"
+        sym = e.get("symmetry") or "-"
+        lines.append(f"| {_label(e)} | {reward} | {sym} | {e['regime']} | {e['mode']} | "
+                     f"{_fmt(e, 'mean_total')} | {_fmt(e, 'optimality_gap')} | "
+                     f"{_fmt(e, 'final_genome_std', 3)} | {_fmt(e, 'near_peak_1')} | "
+                     f"{_fmt(e, 'near_peak_2')} | {_fmt(e, 'two_groups')} |")
+    return [*lines, ""]
 
 
 def plot_cells(summary: list[dict[str, Any]], path: Path) -> Path:
@@ -203,30 +290,65 @@ def plot_cells(summary: list[dict[str, Any]], path: Path) -> Path:
     return path
 
 
+CURVE_PANELS = ("individual", "team", "difference", "cmaes")
+SYMMETRY_COLORS = {"none": "C0", "random": "C1", "even": "C2", "unshared": "C3", "onehot": "C4"}
+
+
 def plot_curves(training: dict[str, dict[str, Any]], path: Path) -> Path:
-    """Mean reward per robot loop against robot transitions, one line per model."""
+    """Learning curves against robot transitions: one row per training cell (and one for the
+    random landscapes), one panel per training reward (each in its own units: Pi, T or D per
+    robot loop) and one for CMA-ES (team fitness per robot); colour = symmetry breaker, solid
+    MAPPO, dashed IPPO, dotted others."""
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    fig, axes = plt.subplots(1, 2, figsize=(11, 4), sharey=True)
+    cells = list(dict.fromkeys(name.split(" / ")[-1] for name in training))
+    size = (4.2 * len(CURVE_PANELS), 2.9 * len(cells))
+    fig, axes = plt.subplots(len(cells), len(CURVE_PANELS), figsize=size, squeeze=False, sharex="row")
     for name, t in training.items():
         c = t.get("curve") or {}
         if not c.get("reward"):
             continue
-        ax = axes[1] if "random" in name.split(" / ")[-1] else axes[0]
-        ax.plot(c["robot_transitions"], c["reward"], label=name, lw=1)
-    for ax, title in zip(axes, ("(a) trained on a cell", "(b) random landscapes"), strict=True):
-        ax.set_title(title)
-        ax.set_xlabel("robot transitions")
-        ax.grid(alpha=0.3)
-        ax.legend(fontsize=6)
-    axes[0].set_ylabel("mean reward per robot loop (Pi)")
+        row = cells.index(name.split(" / ")[-1])
+        panel = "cmaes" if t.get("trainer") == "cmaes" else t.get("reward", "individual")
+        ax = axes[row][CURVE_PANELS.index(panel)]
+        style = {"mappo": "-", "ippo": "--"}.get(t.get("algo", ""), ":")
+        sym = "unshared" if t.get("share") is False else t.get("code", "none")
+        ax.plot(c["robot_transitions"], c["reward"], style, color=SYMMETRY_COLORS.get(sym, "k"), lw=1,
+                label=f"{t.get('algo', '?')}, {sym}" + ("" if t.get("messages") is not True else ", msg"))
+    units = {"individual": "Pi per robot loop", "team": "T per robot loop", "difference": "D per robot loop",
+             "cmaes": "team fitness / N per episode"}
+    for r, cell in enumerate(cells):
+        for k, panel in enumerate(CURVE_PANELS):
+            ax = axes[r][k]
+            ax.set_title(f"{cell}: {panel if panel != 'cmaes' else 'CMA-ES (team)'}", fontsize=9)
+            ax.set_ylabel(units[panel], fontsize=8)
+            ax.grid(alpha=0.3)
+            if ax.lines:
+                ax.legend(fontsize=6, loc="lower right")
+            else:
+                ax.set_axis_off()
+        axes[r][0].set_xlabel("robot transitions", fontsize=8)
     fig.tight_layout()
-    fig.savefig(path, dpi=110)
+    fig.savefig(path, dpi=100)
     plt.close(fig)
     return path
+
+
+def rerender(out: str | Path) -> dict[str, str]:
+    """Rewrite the tables, figures and markdown of a finished ``rl_vs_ee`` folder from its
+    ``rl_vs_ee_runs.csv`` and ``rl_vs_ee_training.json`` (no training, no runs)."""
+    import pandas as pd
+
+    out = Path(out)
+    saved = json.loads((out / "rl_vs_ee_training.json").read_text())
+    frame = pd.read_csv(out / "rl_vs_ee_runs.csv")
+    rows = [{k: (None if isinstance(v, float) and math.isnan(v) else v) for k, v in r.items()}
+            for r in frame.to_dict("records")]
+    return write_outputs(out, rows, saved["training"], saved["config"], saved["wall_s"],
+                         saved.get("train_wall_s", float("nan")))
 
 
 def write_outputs(out: Path, rows: list[dict[str, Any]], training: dict[str, dict[str, Any]],
@@ -243,6 +365,6 @@ def write_outputs(out: Path, rows: list[dict[str, Any]], training: dict[str, dic
     plot_cells(summary, paths["figure"])
     plot_curves(training, paths["curves"])
     paths["markdown"].write_text(markdown(summary, training, cfg, wall_s, train_wall_s))
-    paths["training"].write_text(json.dumps({"config": cfg, "training": training, "wall_s": wall_s},
-                                            indent=2, default=str))
+    paths["training"].write_text(json.dumps({"config": cfg, "training": training, "wall_s": wall_s,
+                                             "train_wall_s": train_wall_s}, indent=2, default=str))
     return {k: str(v) for k, v in paths.items()}

@@ -66,18 +66,53 @@ def test_conclusion_says_no_when_learned_is_below_and_does_not_split() -> None:
 @pytest.mark.slow
 def test_end_to_end_tiny(tmp_path: Path) -> None:
     cfg = B.MarlBenchmarkConfig(seeds=2, duration_s=2.0, train_duration_s=2.0, marl_iterations_fixed=1,
-                                marl_iterations_random=1, sb3_timesteps_fixed=200, sb3_timesteps_random=200,
-                                n_envs=2, rollout_steps=5, cells=(("scenario2", 0.5),),
-                                variants=("sb3_ppo", "mappo_msg"))
+                                marl_iterations_random=1, n_envs=4, rollout_steps=20, cmaes_popsize=4,
+                                cmaes_episode_s=2.0,
+                                grid_variants=("sb3_ppo", "mappo_team_even", "cmaes_team_even"),
+                                control_cells=(), control_variants=(), random_variants=("mappo_msg",),
+                                random_cells=(("scenario2", 0.5),), workers=1)
     res = B.run_rl_vs_ee_marl(tmp_path, cfg, progress=False)
     algos = {(r["algorithm"], r["regime"], r["mode"]) for r in res["rows"]}
-    assert len(algos) == 4 + 2 * 2 * 2  # 4 EE + 2 variants x 2 regimes x 2 action modes
+    # 4 EE + sb3 and mappo (a) x 2 action modes + CMA-ES (deterministic) + mappo_msg (b) x 2
+    assert len(algos) == 4 + 2 * 2 + 1 + 2
     assert {r["seed"] for r in res["rows"]} == {0, 1}  # the same seeds for every policy
+    team = [r for r in res["rows"] if r["algorithm"] == "mappo_team_even"]
+    assert {(r["reward"], r["symmetry"]) for r in team} == {("team", "even")}
     md = Path(res["paths"]["markdown"]).read_text()
-    assert "Does any learned policy reach bi-objective EE in scenario 2 at w = 0.5?" in md
+    assert "the grid" in md and "| mappo_team_even | team | even |" in md
     for key in ("figure", "curves", "runs", "summary"):
         assert Path(res["paths"][key]).stat().st_size > 0
     again = B.run_rl_vs_ee_marl(tmp_path, cfg, progress=False)  # models are reused, same results
     assert [r["mean_total"] for r in again["rows"]] == [r["mean_total"] for r in res["rows"]]
     with pytest.raises(ValueError, match="unknown variant"):
-        B.MarlBenchmarkConfig(variants=("qmix",))
+        B.MarlBenchmarkConfig(grid_variants=("qmix",))
+
+
+def test_grid_covers_every_reward_and_symmetry_breaker() -> None:
+    grid = {(B.VARIANTS[v].algo, B.VARIANTS[v].reward, B.VARIANTS[v].symmetry)
+            for v in B.MarlBenchmarkConfig().grid_variants}
+    for algo in ("mappo", "ippo"):
+        for reward in ("individual", "team", "difference"):
+            for sym in ("none", "random", "even", "unshared"):
+                assert (algo, reward, sym) in grid
+    assert ("cmaes", "team", "none") in grid and ("cmaes", "team", "even") in grid
+
+
+def test_pivot_table_reads_reward_by_symmetry() -> None:
+    def entry(algo: str, reward: str, sym: str, mean: float, groups: float) -> dict:
+        e = _entry(algo, "(a) this cell", mean, groups)
+        e.update({"reward": reward, "symmetry": sym})
+        return e
+
+    summary = [_entry("biobjective_ee", "EE (no training)", 16.74, 0.8),
+               entry("mappo_individual_none", "individual", "none", 14.3, 0.0),
+               entry("mappo_difference_even", "difference", "even", 16.7, 0.5),
+               entry("ippo_team_unshared", "team", "unshared", 16.25, 0.55)]
+    summary.append({**entry("mappo_difference_even", "difference", "even", 1.0, 1.0), "mode": "sampled"})
+    lines = R.pivot_table(summary, "scenario2", 0.5)
+    assert "| algorithm | reward | none | even | unshared |" in lines
+    assert "| mappo | individual | 14.30 (0%) | - | - |" in lines
+    assert "| mappo | difference | - | 16.70 (50%) | - |" in lines  # the mean action, not the sampled row
+    assert "| ippo | team | - | - | 16.25 (55%) |" in lines
+    assert not any(line.startswith("| ippo | individual") for line in lines)  # no such models: no row
+    assert any(line.startswith("Bi-objective EE: 16.74 (80%)") for line in lines)
