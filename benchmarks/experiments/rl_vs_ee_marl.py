@@ -298,10 +298,16 @@ def _add_arguments(p: argparse.ArgumentParser) -> None:
     )
     p.add_argument("--workers", type=int, default=None, help="processes (default 2)")
     p.add_argument("--retrain", action="store_true", help="train even where a matching model exists")
+    p.add_argument("--render-only", action="store_true",
+                   help="remake the tables, figures and markdown of a finished DIR from its CSV and JSON")
     p.add_argument("--no-progress", action="store_true")
 
 
 def _run(args: argparse.Namespace) -> int:
+    if args.render_only:
+        paths = R.rerender(args.out)
+        print(Path(paths["markdown"]).read_text())
+        return 0
     cfg = QUICK if args.quick else MarlBenchmarkConfig()
     if args.seeds is not None:
         cfg = replace(cfg, seeds=args.seeds)
