@@ -36,6 +36,7 @@ from __future__ import annotations
 import argparse
 import sys
 import time
+from collections.abc import Iterator
 from concurrent.futures import ProcessPoolExecutor, as_completed
 from dataclasses import asdict, dataclass, replace
 from multiprocessing import get_context
@@ -185,6 +186,15 @@ def _pool(workers: int) -> ProcessPoolExecutor:
     return ProcessPoolExecutor(max_workers=workers, mp_context=get_context("spawn"))
 
 
+def _completed(futures: dict[Any, Any], what: str, progress: bool) -> Iterator[tuple[Any, Any]]:
+    """(tag, result) of each future of ``futures`` (future -> tag) as it completes, with a bar."""
+    from tqdm import tqdm
+
+    for fut in tqdm(as_completed(futures), total=len(futures), desc=f"rl-vs-ee: {what}", unit=what[:-1],
+                    disable=not progress):
+        yield futures[fut], fut.result()
+
+
 def run_rl_vs_ee_marl(
     out: str | Path,
     config: MarlBenchmarkConfig | None = None,
@@ -193,8 +203,6 @@ def run_rl_vs_ee_marl(
     progress: bool = True,
 ) -> dict[str, Any]:
     """Train (or reuse) every model, test everything, write the outputs (module docstring)."""
-    from tqdm import tqdm
-
     cfg = config or MarlBenchmarkConfig()
     out = Path(out)
     models = out / "models"
@@ -207,15 +215,7 @@ def run_rl_vs_ee_marl(
             pool.submit(train_job, v, VARIANTS[v], c, cfg.budget(c is None), str(models), retrain): (v, c)
             for v, c in jobs
         }
-        for fut in tqdm(
-            as_completed(futures),
-            total=len(futures),
-            desc="rl-vs-ee: models",
-            unit="model",
-            disable=not progress,
-        ):
-            v, c = futures[fut]
-            _, path, info = fut.result()
+        for (v, c), (_, path, info) in _completed(futures, "models", progress):
             trained[_key(v, c)] = (path, info)
         train_wall = time.perf_counter() - t0
         trained = {_key(v, c): trained[_key(v, c)] for v, c in jobs}  # the config's order, not completion's
@@ -232,31 +232,13 @@ def run_rl_vs_ee_marl(
                 modes = ("mean",) if var.trainer == "cmaes" else MODES
                 for mode in modes:
                     kw = {} if var.trainer == "cmaes" else {"deterministic": mode == "mean"}
-                    evals.append(
-                        (
-                            v,
-                            mode,
-                            regime,
-                            policy_name(var, Path(path)),
-                            kw,
-                            scen,
-                            w,
-                            {**info, "symmetry": var.symmetry},
-                        )
-                    )
-        futures2 = [
-            pool.submit(eval_job, label, mode, regime, alg, kw, scen, w, cfg.seeds, cfg.duration_s, info)
-            for label, mode, regime, alg, kw, scen, w, info in evals
-        ]
+                    info_v = {**info, "symmetry": var.symmetry}
+                    evals.append((v, mode, regime, policy_name(var, Path(path)), kw, scen, w, info_v))
+        futures2 = {pool.submit(eval_job, *e[:7], cfg.seeds, cfg.duration_s, e[7]): i
+                    for i, e in enumerate(evals)}
         rows: list[dict[str, Any]] = []
-        for fut in tqdm(
-            as_completed(futures2),
-            total=len(futures2),
-            desc="rl-vs-ee: tests",
-            unit="test",
-            disable=not progress,
-        ):
-            rows.extend(fut.result())
+        for _, result in _completed(futures2, "tests", progress):
+            rows.extend(result)
     order = {(e[0], e[1], e[2], e[5], e[6]): i for i, e in enumerate(evals)}
     rows.sort(
         key=lambda r: (order[(r["algorithm"], r["mode"], r["regime"], r["scenario"], r["w"])], r["seed"])
