@@ -30,7 +30,8 @@ from benchmarl.environments.common import Task, TaskClass
 from torchrl.data import Composite
 from torchrl.envs import EnvBase
 
-DEFAULTS: dict[str, Any] = {"w": 0.5, "n_robots": 20, "duration_s": 60.0, "control_period_s": 0.1}
+DEFAULTS: dict[str, Any] = {"w": 0.5, "n_robots": 20, "duration_s": 60.0, "control_period_s": 0.1,
+                             "reward": "individual"}  # reward: individual, team or difference
 
 
 class SwarmTaskClass(TaskClass):
@@ -55,7 +56,7 @@ class SwarmTaskClass(TaskClass):
         scenario = self.name.lower()
         return lambda: make_env(num_envs, n_robots=c["n_robots"], scenario=scenario, w=c["w"],
                                 seed=seed, device=device, world=world,
-                                ticks_per_step=world.control_period_ticks)
+                                ticks_per_step=world.control_period_ticks, reward=c["reward"])
 
     def supports_continuous_actions(self) -> bool:
         return True

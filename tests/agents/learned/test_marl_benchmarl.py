@@ -44,6 +44,22 @@ def test_benchmarl_algorithms_run_on_the_swarm_task(tmp_path: Path, algorithm) -
     assert task.max_steps(None) == 20  # 2 s of 0.1 s control loops
 
 
+@pytest.mark.slow
+def test_benchmarl_without_parameter_sharing_on_the_difference_reward(tmp_path: Path) -> None:
+    """BenchMARL's own switch for policies that share nothing, on a cooperative reward."""
+    task = SwarmTask.SCENARIO2.get_task({"w": 0.5, "duration_s": 2.0, "n_robots": 4, "reward": "difference"})
+    cfg = _config(tmp_path)
+    cfg.share_policy_params = False
+    exp = Experiment(task=task, algorithm_config=MappoConfig.get_from_yaml(),
+                     model_config=MlpConfig.get_from_yaml(), critic_model_config=MlpConfig.get_from_yaml(),
+                     seed=0, config=cfg)
+    exp.run()
+    assert exp.n_iters_performed == 2
+    actor_mlp = next(m for m in exp.policy.modules() if type(m).__name__ == "MultiAgentMLP")
+    assert actor_mlp.share_params is False and actor_mlp.n_agents == 4
+    assert task.get_env_fun(1, True, 0, "cpu")().reward_mode == "difference"
+
+
 def test_task_options_are_checked() -> None:
     with pytest.raises(ValueError, match="unknown swarm task option 'wrong'"):
         SwarmTask.SCENARIO2.get_task({"wrong": 1}).get_env_fun(1, True, 0, "cpu")
