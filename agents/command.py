@@ -21,3 +21,10 @@ def run_standalone(prog: str, description: str | None,
     except ValueError as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 2
+
+
+def print_summary(summary: dict[str, object], as_json: bool) -> None:
+    """A training command's one-line summary: one JSON object, or aligned ``name: value`` lines."""
+    import json
+
+    print(json.dumps(summary) if as_json else "\n".join(f"{k:>24}: {v}" for k, v in summary.items()))

@@ -74,11 +74,12 @@ def _neighbour_pairs(pos: np.ndarray, radius: float) -> tuple[np.ndarray, np.nda
 
 
 def team_terms(positions: np.ndarray, genomes: np.ndarray, radius: float, w: np.ndarray,
-               f: Any, g: Any) -> tuple[np.ndarray, np.ndarray]:
+               f: Any, g: Any, difference: bool = True) -> tuple[np.ndarray, np.ndarray | None]:
     """(P float64[B, N], D float64[B, N]): every robot's noise-free local reward P_m and its
     difference reward D_n (module docstring) for positions float64[B, N, 2] (m), genomes
     float64[B, N], communication range ``radius`` (m), w float64[B], and f, g callables
-    ``f(x, env)`` of genomes x and their env indices (see :func:`engine_landscapes`)."""
+    ``f(x, env)`` of genomes x and their env indices (see :func:`engine_landscapes`).
+    ``difference=False`` skips D (None): the team reward needs P only."""
     B, N = genomes.shape
     w = np.asarray(w, dtype=np.float64).reshape(B, 1)
     if N <= DENSE_MAX_ROBOTS:
@@ -89,6 +90,8 @@ def team_terms(positions: np.ndarray, genomes: np.ndarray, radius: float, w: np.
         xbar = sums / k
         e2, e3 = np.arange(B)[:, None], np.arange(B)[:, None, None]
         P = (1.0 - w) * f(genomes, e2) + w * g(xbar, e2)
+        if not difference:
+            return P, None
         other = near & ~np.eye(N, dtype=np.bool_)
         k1 = np.maximum(k - 1, 1)[:, :, None]
         without = (sums[:, :, None] - genomes[:, None, :]) / k1  # xbar_m without n, [B, m, n]
@@ -105,10 +108,13 @@ def team_terms(positions: np.ndarray, genomes: np.ndarray, radius: float, w: np.
         eb = np.full(1, b)
         gx = g(xbar, eb)
         Pb = (1.0 - w[b, 0]) * f(genomes[b], eb) + w[b, 0] * gx
+        P[b] = Pb
+        if not difference:
+            continue
         without = (sums[m] - genomes[b][n]) / (k[m] - 1.0)
         gain = np.bincount(n, weights=gx[m] - g(without, eb), minlength=N)
-        P[b], D[b] = Pb, Pb + w[b, 0] * gain
-    return P, D
+        D[b] = Pb + w[b, 0] * gain
+    return P, (D if difference else None)
 
 
 def engine_landscapes(engine: Any) -> tuple[np.ndarray, Any, Any]:
@@ -137,6 +143,7 @@ def cooperative_rewards(engine: Any, reward: str, fires: np.ndarray) -> np.ndarr
     if envs.size == 0:
         return out
     w, f, g = engine_landscapes(engine)
-    P, D = team_terms(engine.positions, engine.genomes, engine.world.comm_range_m, w, f, g)
-    value = np.broadcast_to(P.mean(axis=1, keepdims=True), P.shape) if reward == "team" else D
+    P, D = team_terms(engine.positions, engine.genomes, engine.world.comm_range_m, w, f, g,
+                      difference=reward == "difference")
+    value = np.broadcast_to(P.mean(axis=1, keepdims=True), P.shape) if D is None else D
     return np.where(fires, value, 0.0)

@@ -12,10 +12,9 @@ one-line summary (``--json``: one JSON object).
 from __future__ import annotations
 
 import argparse
-import json
 import sys
 
-from agents.command import run_standalone
+from agents.command import print_summary, run_standalone
 from agents.learned.codes import CODE_KINDS, code_length
 from agents.learned.landscapes import LANDSCAPE_FAMILIES
 from swarm_ta_env.config import WorldConfig, check_range
@@ -81,7 +80,7 @@ def _run(args: argparse.Namespace) -> int:
                "wall_s": round(res.wall_s, 2),
                "robot_transitions_per_s": round(ck["robot_transitions_per_s"]),
                "final_mean_reward": ck["curve"]["reward"][-1]}
-    print(json.dumps(summary) if args.json else "\n".join(f"{k:>24}: {v}" for k, v in summary.items()))
+    print_summary(summary, args.json)
     return 0
 
 

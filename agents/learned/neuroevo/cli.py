@@ -11,10 +11,9 @@ Fitness is team fitness (the episode's mean total F); episodes are the paper's a
 from __future__ import annotations
 
 import argparse
-import json
 import sys
 
-from agents.command import run_standalone
+from agents.command import print_summary, run_standalone
 from agents.learned.neuroevo.network import CODE_KINDS
 from swarm_ta_env.config import WorldConfig, check_range
 from swarm_ta_env.scenarios import scenario_names
@@ -76,7 +75,7 @@ def _run(args: argparse.Namespace) -> int:
                "generations": s["generations"], "robot_transitions": res.robot_transitions,
                "wall_s": round(res.wall_s, 2), "robot_transitions_per_s": round(s["robot_transitions_per_s"]),
                "final_mean_fitness": float(res.curve["mean_fitness"][-1]), "best_fitness": res.best_fitness}
-    print(json.dumps(summary) if args.json else "\n".join(f"{k:>24}: {v}" for k, v in summary.items()))
+    print_summary(summary, args.json)
     return 0
 
 
