@@ -237,18 +237,6 @@ def _sb3(
     }
 
 
-def f_peaks(scenario: str, grid: int = 2001) -> list[float]:
-    """The local maxima of the scenario's f on [0, 1] (genome units), highest first."""
-    from swarm_ta_env.scenarios import make_scenario
-
-    x = np.linspace(0.0, 1.0, grid)
-    f = make_scenario(scenario).f(x)
-    inner = np.flatnonzero((f[1:-1] > f[:-2]) & (f[1:-1] >= f[2:])) + 1
-    ends = [i for i, ok in ((0, f[0] > f[1]), (grid - 1, f[-1] > f[-2])) if ok]
-    idx = sorted([*inner.tolist(), *ends], key=lambda i: -f[i])
-    return [float(x[i]) for i in idx]
-
-
 def eval_job(
     label: str,
     mode: str,
@@ -267,6 +255,7 @@ def eval_job(
     from agents.loop import run_episodes
     from benchmarks.experiments import rl_vs_ee_marl_report as R
     from swarm_ta_env.config import WorldConfig
+    from swarm_ta_env.pareto.unilateral import f_peaks
 
     with thread_limit(1):
         res = run_episodes(
@@ -279,7 +268,7 @@ def eval_job(
             record_genomes=True,
         )
     final = res.genomes[:, -1, :]
-    peaks = f_peaks(scenario)[:2]
+    peaks = f_peaks(scenario)[:2]  # f's two highest peaks (genome units)
     extra = {k: (info or {}).get(k) for k in ("trainer", "algo", "code", "reward", "share", "symmetry")}
     rows = []
     for i, seed in enumerate(res.seeds):

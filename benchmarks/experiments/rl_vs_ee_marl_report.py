@@ -22,7 +22,6 @@ from typing import Any
 import numpy as np
 
 from agents.loop import ci_columns
-from swarm_ta_env.scenarios import make_scenario
 
 METRICS = ("peak_total", "mean_total", "optimality_gap", "final_genome_std")
 SUMMARY_METRICS = (*METRICS, "two_groups", "near_peak_1", "near_peak_2")
@@ -47,11 +46,12 @@ def two_groups(genomes: np.ndarray, gap: float = GROUP_GAP, min_group: int = MIN
     return bool(g[:cut].std() <= max_std and g[cut:].std() <= max_std)
 
 
-def consensus_bound(scenario: str, w: float, n_robots: int = 20, grid: int = 1001) -> float:
-    """max over x of N ((1 - w) f(x) + w g(x)) on a grid: the best total of a one-genome swarm."""
-    s = make_scenario(scenario)
-    x = np.linspace(0.0, 1.0, grid)
-    return float(n_robots * ((1 - w) * s.f(x) + w * s.g(x)).max())
+def consensus_bound(scenario: str, w: float, n_robots: int = 20) -> float:
+    """max over x of N ((1 - w) f(x) + w g(x)): the best total of a one-genome swarm
+    (:func:`swarm_ta_env.pareto.unilateral.consensus_point`)."""
+    from swarm_ta_env.pareto.unilateral import consensus_point
+
+    return float(n_robots * consensus_point(scenario, w)[1])
 
 
 def best_total(scenario: str, w: float) -> float:

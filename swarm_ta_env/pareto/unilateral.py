@@ -134,6 +134,17 @@ def consensus_point(scenario: str | Scenario, w: float) -> tuple[float, float]:
     return argmax_1d(lambda x: (1.0 - w) * scen.f(x) + w * scen.g(x), 0.0, 1.0)
 
 
+def f_peaks(scenario: str | Scenario, grid: int = 2001) -> list[float]:
+    """The local maxima of the scenario's f on [0, 1] (genome units, an end counts when f falls
+    away from it), highest first, on a grid of ``grid`` points."""
+    scen = make_scenario(scenario)
+    xs = np.linspace(0.0, 1.0, grid)
+    fx = scen.f(xs)
+    inner = np.flatnonzero((fx[1:-1] > fx[:-2]) & (fx[1:-1] >= fx[2:])) + 1
+    ends = [i for i, ok in ((0, fx[0] > fx[1]), (grid - 1, fx[-1] > fx[-2])) if ok]
+    return [float(xs[i]) for i in sorted([*inner.tolist(), *ends], key=lambda i: -fx[i])]
+
+
 @dataclass(frozen=True)
 class Allocation:
     """Robots grouped by genome: ``counts[i]`` robots at ``genomes[i]`` (ascending), ``total`` =
@@ -254,10 +265,7 @@ def individual_equilibria(scenario: str | Scenario, w: float, n_robots: int = 20
     n = int(n_robots)
     k = float(n if k is None else k)
     check_range("k", k, 1, n)
-    xs = np.linspace(0.0, 1.0, 1001)
-    fx = scen.f(xs)
-    peaks = xs[1:-1][(fx[1:-1] >= fx[:-2]) & (fx[1:-1] >= fx[2:])]
-    starts = sorted({0.0, 1.0, consensus_point(scen, w)[0], *map(float, peaks)})
+    starts = sorted({0.0, 1.0, consensus_point(scen, w)[0], *f_peaks(scen, 1001)})
 
     # every start at once: job j has genomes[j] (two columns; a single group repeats its genome)
     jobs = [(n, a, a) for a in starts]
