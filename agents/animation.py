@@ -1,7 +1,7 @@
 """One episode as an animation: the engine loop of ``swarm-ta animate`` and its GIF / MP4 writers.
 
 :func:`episode_frames` runs one environment of :class:`SwarmEngine` and yields the RGB frame of
-every K-th tick (and of the last one), drawn by :class:`swarm_ta_env.render.SwarmRenderer`,
+every K-th tick (and of the last one), drawn by :class:`swarm_ta_env.envs.render.SwarmRenderer`,
 which updates its moving artists over a background rendered once (blitting). Between two
 frames a rule-based policy on a compiled scenario runs inside one compiled kernel
 (:meth:`SwarmEngine.run`, the fused path); any other policy runs tick by tick through
@@ -29,10 +29,10 @@ import numpy as np
 
 from agents.base import LoopView, Policy
 from agents.rule_based import RuleBasedPolicy
-from swarm_ta_env import layout as L
 from swarm_ta_env.config import WorldConfig, check_range
-from swarm_ta_env.engine import SwarmEngine
 from swarm_ta_env.scenarios import Scenario
+from swarm_ta_env.sim import layout as L
+from swarm_ta_env.sim.engine import SwarmEngine
 
 ANIMATION_FORMATS = (".gif", ".mp4")
 FRAMES_PER_SIM_SECOND = 10.0  # default frame spacing: one frame per 0.1 s simulated
@@ -75,7 +75,7 @@ def episode_frames(policy: Policy, scenario: Scenario, w: float, world: WorldCon
     """Run one episode (seed ``seed``) and yield the uint8[H, W, 4] RGBA frame of each tick of
     :func:`frame_ticks` (every ``every`` ticks and the last). Each frame is the renderer's
     own buffer, valid until the next one is drawn: encode or copy it before advancing."""
-    from swarm_ta_env.render import SwarmRenderer
+    from swarm_ta_env.envs.render import SwarmRenderer
 
     engine = SwarmEngine(world, scenario, w, 1, record_series=True)
     engine.reset([seed])

@@ -33,7 +33,6 @@ from agents.animation import (
 from agents.base import Policy
 from agents.loop import EpisodeResults, run_episodes
 from agents.registry import SB3_PREFIX, make_policy, policy_names
-from swarm_ta_env import layout as L
 from swarm_ta_env.config import (
     AUTO_ARENA,
     CONTROL_MODES,
@@ -43,8 +42,9 @@ from swarm_ta_env.config import (
     resolve_arena_side,
 )
 from swarm_ta_env.files import atomic_path
-from swarm_ta_env.metrics import METRIC_NAMES
 from swarm_ta_env.scenarios import Scenario, make_scenario, scenario_names
+from swarm_ta_env.sim import layout as L
+from swarm_ta_env.sim.metrics import METRIC_NAMES
 
 ROW_FORMATS = (".csv", ".parquet")
 FIGURE_FORMATS = (".png", ".pdf", ".svg")

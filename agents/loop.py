@@ -23,9 +23,9 @@ from agents.base import LoopView, Policy
 from agents.registry import make_policy
 from agents.rule_based import RuleBasedPolicy
 from swarm_ta_env.config import WorldConfig, check_choice, check_range
-from swarm_ta_env.engine import SwarmEngine
-from swarm_ta_env.metrics import METRIC_NAMES
 from swarm_ta_env.scenarios import Scenario, make_scenario
+from swarm_ta_env.sim.engine import SwarmEngine
+from swarm_ta_env.sim.metrics import METRIC_NAMES
 
 PATHS = ("auto", "fused", "engine", "pettingzoo")
 SUMMARY_METRICS = (*METRIC_NAMES, "optimality_gap")

@@ -33,11 +33,11 @@ import numpy as np
 from numba import njit, prange
 
 from agents.base import LoopView, Policy
-from swarm_ta_env import layout as L
-from swarm_ta_env.cache_hints import prefetch
 from swarm_ta_env.config import check_choice, check_range
-from swarm_ta_env.rng import randint, seed_states, truncated_normal, uniform_open
-from swarm_ta_env.ticks import register_policy
+from swarm_ta_env.sim import layout as L
+from swarm_ta_env.sim.rng import randint, seed_states, truncated_normal, uniform_open
+from swarm_ta_env.sim.threaded.cache_hints import prefetch
+from swarm_ta_env.sim.ticks import register_policy
 
 # codes of the decision rules in act_env
 STATIC, RANDOM, IRW, BASELINE_EE, AFFINITY_EE, BIOBJECTIVE_EE = 0, 1, 2, 3, 4, 5
@@ -290,7 +290,7 @@ def act_one(prm, fires, x, pi, y, rho, inbox_n, inbox, ps, rng, out_x, out_y, ou
 
 
 class RuleRecord(NamedTuple):
-    """A :class:`RuleBasedPolicy` as a compiled policy of :mod:`swarm_ta_env.ticks`: its
+    """A :class:`RuleBasedPolicy` as a compiled policy of :mod:`swarm_ta_env.sim.ticks`: its
     parameters prm[N_PR], state ps[B, N_PS, N] and streams rng[B, 4] (per environment:
     ps[b], rng[b])."""
 

@@ -5,7 +5,7 @@ from __future__ import annotations
 import argparse
 
 from swarm_ta_env.config import WorldConfig
-from swarm_ta_env.metrics import METRIC_NAMES
+from swarm_ta_env.sim.metrics import METRIC_NAMES
 
 
 def register(sub: argparse._SubParsersAction) -> None:

@@ -12,7 +12,7 @@ from __future__ import annotations
 import importlib
 from typing import Any
 
-_LAZY = {"WorldConfig": "swarm_ta_env.config", "SwarmEngine": "swarm_ta_env.engine",
+_LAZY = {"WorldConfig": "swarm_ta_env.config", "SwarmEngine": "swarm_ta_env.sim.engine",
          "GaussianMixture": "swarm_ta_env.scenarios", "Scenario": "swarm_ta_env.scenarios",
          "make_scenario": "swarm_ta_env.scenarios", "scenario_names": "swarm_ta_env.scenarios"}
 __all__ = sorted(_LAZY)

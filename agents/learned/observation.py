@@ -40,8 +40,8 @@ from typing import Any
 import numpy as np
 from numba import njit, prange
 
-from swarm_ta_env import layout as L
 from swarm_ta_env.config import check_choice, check_range
+from swarm_ta_env.sim import layout as L
 
 ACTION_MODES = ("delta", "absolute")
 N_NB_FEATURES = 9  # has_nb and the eight neighbour summaries

@@ -28,7 +28,7 @@ adapter's episode stream (``numpy.random.default_rng(seed)``), from which each e
 one engine seed per environment (and, with a :class:`LandscapeFamily`, each environment's f,
 g and w, given to the engine by :meth:`SwarmEngine.set_landscapes`). A VecEnv step is three
 engine calls: ``end_tick`` with the new genomes, ``run`` with those actions held over the
-ticks between loops (:class:`swarm_ta_env.ticks.Actions`, one compiled kernel), and
+ticks between loops (:class:`swarm_ta_env.sim.ticks.Actions`, one compiled kernel), and
 ``begin_tick`` of the next loop; on a fixed scenario the adapter's trajectory equals a
 :class:`SwarmEngine` loop's (tested).
 """
@@ -52,10 +52,10 @@ from agents.learned.observation import (
     encode_batch,
 )
 from swarm_ta_env.config import WorldConfig, check_range
-from swarm_ta_env.engine import SwarmEngine
-from swarm_ta_env.rewards import check_reward_mode, cooperative_rewards
+from swarm_ta_env.envs.rewards import check_reward_mode, cooperative_rewards
 from swarm_ta_env.scenarios import Scenario, make_scenario
-from swarm_ta_env.ticks import Actions
+from swarm_ta_env.sim.engine import SwarmEngine
+from swarm_ta_env.sim.ticks import Actions
 
 SEED_LIMIT = 2**62
 TRAIN_WORLD = WorldConfig(control="sync", control_period_s=0.1)
@@ -75,7 +75,7 @@ class SwarmVecEnv(VecEnv):
         seed: seed of the episode stream until :meth:`seed` sets another (None: fresh entropy).
         reward_scale: reward = reward_scale * (the reward of mode ``reward``) at the robot's next loop.
         reward: ``"individual"`` (Pi_n, the paper's), ``"team"`` or ``"difference"``
-            (:mod:`swarm_ta_env.rewards`).
+            (:mod:`swarm_ta_env.envs.rewards`).
     """
 
     render_mode = None
@@ -225,7 +225,7 @@ class SwarmVecEnv(VecEnv):
 
     def loop_rewards(self) -> np.ndarray:
         """float64[B, N] rewards of the loop just measured (every robot fires in sync mode):
-        Pi itself for ``"individual"``, else :func:`swarm_ta_env.rewards.cooperative_rewards`."""
+        Pi itself for ``"individual"``, else :func:`swarm_ta_env.envs.rewards.cooperative_rewards`."""
         e = self.engine
         if self.reward_mode == "individual":
             return e.pi

@@ -37,7 +37,7 @@ grid's ``scenario`` / ``algorithm`` is optional; defaults shown)::
     [record]
     genome_runs = 0                     # runs per cell whose x_n(t) are kept (Fig. 8/9)
     two_groups = false                  # a 0/1 column: final genomes split in two groups
-                                        # (swarm_ta_env.metrics.two_groups)
+                                        # (swarm_ta_env.sim.metrics.two_groups)
     derived = []                        # per-run measures (benchmarks.experiments.measures)
 
     [arms.NAME]                         # optional axis of named world / policy / landscape

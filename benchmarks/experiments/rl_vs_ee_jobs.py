@@ -5,7 +5,7 @@ was trained with and reused when they match.
 
 A learned policy is described by a :class:`Variant`: trainer (``sb3``, ``marl``, ``cmaes``),
 algorithm, whether it acts on the message fields, its per-robot code
-(:mod:`agents.learned.codes`), its training reward (:mod:`swarm_ta_env.rewards`) and whether
+(:mod:`agents.learned.codes`), its training reward (:mod:`swarm_ta_env.envs.rewards`) and whether
 the robots share one parameter set.
 """
 

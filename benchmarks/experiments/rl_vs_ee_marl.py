@@ -6,7 +6,7 @@ MARL is done.
 Three parts (defaults: :class:`MarlBenchmarkConfig`):
 
 - **The grid** on scenario 2 at w = 0.5: MAPPO and IPPO (TorchRL) trained on each training
-  reward {individual Pi_n, team T, difference D_n} (:mod:`swarm_ta_env.rewards`) x each
+  reward {individual Pi_n, team T, difference D_n} (:mod:`swarm_ta_env.envs.rewards`) x each
   symmetry breaker {no code, a random per-robot code, an evenly spaced code, one parameter set
   per robot} (:mod:`agents.learned.codes`), plus CMA-ES neuroevolution of one shared MLP on team
   fitness, without and with the evenly spaced code (:mod:`agents.learned.neuroevo`). Every model
@@ -50,7 +50,7 @@ from agents.registry import PAPER_ALGORITHMS
 from benchmarks.experiments import rl_vs_ee_marl_report as R
 from benchmarks.experiments.rl_vs_ee_jobs import Budget, Variant, eval_job, policy_name, train_job
 from swarm_ta_env.config import check_range
-from swarm_ta_env.rewards import REWARD_MODES
+from swarm_ta_env.envs.rewards import REWARD_MODES
 
 CELLS: tuple[tuple[str, float], ...] = tuple(
     (s, w) for s in ("scenario1", "scenario2") for w in (0.2, 0.5, 0.8)

@@ -137,10 +137,10 @@ def markdown(summary: list[dict[str, Any]], training: dict[str, dict[str, Any]],
     lines = ["## Learned policies vs embodied evolution (`rl_vs_ee`: cooperative MARL and neuroevolution)",
              "",
              "The grid (scenario 2, w = 0.5): MAPPO and IPPO trained on each reward (individual Pi_n, team "
-             "T = mean of the local rewards, difference D_n = G - G_{-n}; `swarm_ta_env.rewards`) with each "
-             "symmetry breaker (no code, a random per-robot code, an evenly spaced code (k + 0.5) / N over a "
-             "random permutation, or one parameter set per robot), and CMA-ES evolving one shared MLP on "
-             "team fitness (without and with the even code); all act on the genome only, all at the same "
+             "T = mean of the local rewards, difference D_n = G - G_{-n}; `swarm_ta_env.envs.rewards`) with "
+             "each symmetry breaker (no code, a random per-robot code, an evenly spaced code (k + 0.5) / N "
+             "over a random permutation, or one parameter set per robot), and CMA-ES evolving one shared MLP "
+             "on team fitness (without and with the even code); all act on the genome only, all at the same "
              "budget in robot transitions. Every learned policy is trained in sync mode (one decision "
              "per control loop) and tested like the EE algorithms: async mode, "
              f"{cfg['duration_s']:g} s, {cfg['seeds']} seeds (the same for every policy), mean [95% CI]. "

@@ -81,7 +81,7 @@ def run_cell(definition: ExperimentDefinition,
                        final_genomes=definition.two_groups)
     metrics = {**res.metrics, **derived_measures(derived, res, world.dt_s, scen.f)}
     if definition.two_groups:
-        from swarm_ta_env.metrics import two_groups
+        from swarm_ta_env.sim.metrics import two_groups
 
         metrics["two_groups"] = two_groups(res.final_genomes).astype(np.float64)
     # against the cell's own landscape (an arm may replace it); best_total is memoised

@@ -107,9 +107,9 @@ def state_differences(old: dict[str, np.ndarray],
     fields whose values differ (``differ``; NaN equals NaN, a shape change differs), and those
     only one version has (``only_old``, ``only_new``: a revision with another state layout,
     e.g. before the grid kept a cell-ordered copy of the positions). The scratch fields
-    (:data:`swarm_ta_env.state.SCRATCH_FIELDS`) are left out: they hold no state, and the
+    (:data:`swarm_ta_env.sim.state.SCRATCH_FIELDS`) are left out: they hold no state, and the
     serial and the parallel path leave different values in them."""
-    from swarm_ta_env.state import SCRATCH_FIELDS
+    from swarm_ta_env.sim.state import SCRATCH_FIELDS
 
     old, new = ({k: v for k, v in d.items() if k not in SCRATCH_FIELDS} for d in (old, new))
     differ = [k for k in new if k in old and (old[k].shape != new[k].shape or not np.array_equal(

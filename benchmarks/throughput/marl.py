@@ -1,7 +1,7 @@
 """The multi-agent RL rows of ``swarm-ta bench``: the native TorchRL env (and the cost of its
 guard on non-finite actions, as a share of a step), the PettingZoo env and TorchRL's
-PettingZooWrapper (:mod:`benchmarks.bench_marl`), and MAPPO training throughput
-(:mod:`benchmarks.bench_train`), as rows of :func:`benchmarks.throughput.harness.result_row`'s
+PettingZooWrapper (:mod:`benchmarks.throughput.envs`), and MAPPO training throughput
+(:mod:`benchmarks.throughput.training`), as rows of :func:`benchmarks.throughput.harness.result_row`'s
 shape. Skipped, with a row that says why, when the ``marl`` extra (torch, torchrl) is missing.
 """
 
@@ -16,7 +16,7 @@ TARGET_MAPPO_TRANSITIONS = 5e4  # robot transitions/s while training MAPPO on 2 
 
 
 def _as_row(r: dict[str, Any], path: str) -> dict[str, Any]:
-    """A :mod:`benchmarks.bench_marl` dict completed with the keys every bench row has."""
+    """A :mod:`benchmarks.throughput.envs` dict completed with the keys every bench row has."""
     row = {"path": path, "B": r.get("B"), "N": r.get("N"), "cpu_s": math.nan,
            "target_kind": "min", **r}
     return row
@@ -25,7 +25,8 @@ def _as_row(r: dict[str, Any], path: str) -> dict[str, Any]:
 def measure_marl(*, quick: bool = False, seconds: float = 1.5) -> list[dict[str, Any]]:
     """Rows of robot-steps/s (envs) and robot transitions/s (MAPPO training, full only)."""
     try:
-        from benchmarks import bench_marl, bench_train
+        from benchmarks.throughput import envs as bench_marl
+        from benchmarks.throughput import training as bench_train
     except ImportError as exc:  # the marl extra is not installed
         return [result_row("marl/unavailable", "native TorchRL env and MAPPO", path="torchrl",
                            B=None, N=None, rate=0.0, unit="robot-steps/s", wall_s=0.0, cpu_s=0.0,

@@ -23,7 +23,7 @@ from benchmarks.throughput.targets import (
     TARGET_STATIC_N20_B1024,
 )
 from swarm_ta_env.config import WorldConfig, check_choice, check_range
-from swarm_ta_env.engine import SwarmEngine
+from swarm_ta_env.sim.engine import SwarmEngine
 
 
 def measure_engine(n_envs: int, n_robots: int, *, path: str = "engine", algorithm: str = "static",

@@ -45,7 +45,7 @@ MEMORY_BUDGET_BYTES = 4 * 2**30  # largest B x N state a scaling cell may alloca
 def state_bytes(n_envs: int, n_robots: int, **world: Any) -> dict[str, int]:
     """Bytes of every array of the engine's state for B = ``n_envs`` swarms of N robots at the
     paper's density (allocated, then measured with ``nbytes``; no tick is run)."""
-    from swarm_ta_env.engine import SwarmEngine
+    from swarm_ta_env.sim.engine import SwarmEngine
 
     engine = SwarmEngine(WorldConfig.at_density(int(n_robots), **world), "scenario1", 0.5, int(n_envs))
     return {k: int(a.nbytes) for k, a in engine.state._asdict().items() if isinstance(a, np.ndarray)}

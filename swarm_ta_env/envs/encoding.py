@@ -2,7 +2,7 @@
 (:mod:`swarm_ta_env.envs.swarm_task_allocation`) and the native TorchRL env
 (:mod:`swarm_ta_env.torchrl`), so that the two can never drift apart.
 
-Everything here reads only :class:`~swarm_ta_env.engine.SwarmEngine`'s public views.
+Everything here reads only :class:`~swarm_ta_env.sim.engine.SwarmEngine`'s public views.
 
 Observation of robot n, ``D = 6 + 5 S`` values (S = ``obs_slots``, default N - 1):
 
@@ -28,7 +28,7 @@ in [(1 - w) f_lo + w g_lo - 8.5 sigma, (1 - w) f_hi + w g_hi + 8.5 sigma], widen
 (the value before a robot's first loop), with f_lo .. f_hi the exact range of f on [0, 1] (a
 dense grid plus the mixture's Lipschitz bound). The 8.5 sigma noise bound is not a
 probabilistic choice: the engine draws its normals as Phi^-1(u) with u = (k + 1/2) 2^-53
-(:func:`swarm_ta_env.rng.uniform_open`), so every finite draw lies in [-8.30, 8.13] sigma. (One
+(:func:`swarm_ta_env.sim.rng.uniform_open`), so every finite draw lies in [-8.30, 8.13] sigma. (One
 word in 2^53, k = 2^53 - 1, rounds to u = 1.0 and gives +inf: an engine matter, outside any
 bound.) For callable f or g the Pi bounds are infinite.
 rho lies in [-rho_bound, rho_bound], the bound of the rho action (raw: ``rho_limit``,

@@ -16,15 +16,15 @@ from gymnasium import spaces
 from pettingzoo import AECEnv, ParallelEnv
 from pettingzoo.utils.conversions import parallel_to_aec
 
-from swarm_ta_env import layout as L
 from swarm_ta_env.config import WorldConfig, check_range
-from swarm_ta_env.engine import SwarmEngine
 from swarm_ta_env.envs import contract as C
 from swarm_ta_env.envs import encoding as E
 from swarm_ta_env.envs.contract import ACTION_FIELDS
 from swarm_ta_env.envs.encoding import N_OWN, N_SLOT, observation_size, state_size
-from swarm_ta_env.rewards import check_reward_mode, cooperative_rewards
+from swarm_ta_env.envs.rewards import check_reward_mode, cooperative_rewards
 from swarm_ta_env.scenarios import Scenario, make_scenario
+from swarm_ta_env.sim import layout as L
+from swarm_ta_env.sim.engine import SwarmEngine
 
 __all__ = ["SwarmTaskAllocationEnv", "decode_observation", "env", "observation_size", "parallel_env",
            "raw_env", "state_size"]
@@ -86,7 +86,7 @@ class SwarmTaskAllocationEnv(ParallelEnv):
                         all N robots of the noise-free local reward P_m = (1 - w) f(x_m) +
                         w g(xbar_m), the same for every robot; ``"difference"`` D_n = G - G_{-n},
                         G = sum_m P_m, = P_n + w sum over robots m that hear n of
-                        [g(xbar_m) - g(xbar_m without n)] (:mod:`swarm_ta_env.rewards`).
+                        [g(xbar_m) - g(xbar_m without n)] (:mod:`swarm_ta_env.envs.rewards`).
     Termination         never; truncation for every robot after round(duration_s / dt_s) steps
                         (= ``max_cycles`` when given).
     Infos               ``acting`` (bool), ``n_neighbours`` (int, M), ``n_in_range`` (int, robots in
@@ -300,7 +300,7 @@ class SwarmTaskAllocationEnv(ParallelEnv):
 
     # ------------------------------------------------------------------ rendering
     def render(self) -> np.ndarray | None:
-        """Draw the arena (see :mod:`swarm_ta_env.render`): ``"rgb_array"`` returns uint8[H, W, 3],
+        """Draw the arena (see :mod:`swarm_ta_env.envs.render`): ``"rgb_array"`` returns uint8[H, W, 3],
         ``"human"`` updates a window and returns None."""
         if self.render_mode is None:
             gymnasium.logger.warn("render() called with render_mode=None; pass render_mode="
@@ -309,7 +309,7 @@ class SwarmTaskAllocationEnv(ParallelEnv):
         if not self._started:
             raise RuntimeError("call reset() before render()")
         if self._renderer is None:
-            from swarm_ta_env.render import SwarmRenderer
+            from swarm_ta_env.envs.render import SwarmRenderer
 
             self._renderer = SwarmRenderer(self.render_mode, self.world, self.scenario,
                                            fps=self.metadata["render_fps"])

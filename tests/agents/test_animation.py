@@ -15,7 +15,7 @@ from agents.base import Policy
 from agents.registry import make_policy
 from swarm_ta_env import WorldConfig, make_scenario
 from swarm_ta_env.config import resolve_arena_side
-from swarm_ta_env.render import DPI, FIGSIZE_IN
+from swarm_ta_env.envs.render import DPI, FIGSIZE_IN
 
 FRAME_WH = (int(FIGSIZE_IN[0] * DPI), int(FIGSIZE_IN[1] * DPI))
 

@@ -20,9 +20,9 @@ from agents.loop import run_episodes
 from agents.plots import plot_genome_trajectories
 from agents.registry import make_policy
 from swarm_ta_cli.cli import main
-from swarm_ta_env import layout as L
 from swarm_ta_env.config import WorldConfig
-from swarm_ta_env.metrics import METRIC_NAMES
+from swarm_ta_env.sim import layout as L
+from swarm_ta_env.sim.metrics import METRIC_NAMES
 
 CELL = ["--algorithm", "biobjective_ee", "--scenario", "scenario2", "--w", "0.5", "--duration", "2"]
 PNG_MAGIC = b"\x89PNG\r\n\x1a\n"

@@ -12,7 +12,7 @@ import pytest
 from agents.loop import mean_ci, run_episodes
 from agents.registry import POLICIES
 from swarm_ta_env import GaussianMixture, Scenario, WorldConfig, make_scenario, scenario_names
-from swarm_ta_env.metrics import METRIC_NAMES
+from swarm_ta_env.sim.metrics import METRIC_NAMES
 
 pytestmark = pytest.mark.usefixtures("one_numba_thread")
 

@@ -3,7 +3,7 @@
 Every test calls the one implementation, :func:`agents.rule_based.act_env`, on crafted arrays
 of one environment. Unused inbox slots (s >= M) are filled with a message that would win every
 comparison if it were read (x = 0.999, Pi = rho = 1e6), so every test also checks that only the
-M valid slots are read. Random draws are compared with :func:`swarm_ta_env.rng.truncated_normal`
+M valid slots are read. Random draws are compared with :func:`swarm_ta_env.sim.rng.truncated_normal`
 run on a copy of the same policy stream (each mutation uses exactly one word of it).
 """
 
@@ -29,7 +29,7 @@ from agents.rule_based import (
     act_env,
     reset_policy_state,
 )
-from swarm_ta_env.rng import seed_states, truncated_normal, uniform_open
+from swarm_ta_env.sim.rng import seed_states, truncated_normal, uniform_open
 
 pytestmark = pytest.mark.usefixtures("one_numba_thread")
 

@@ -16,7 +16,7 @@ needs_git = pytest.mark.skipif(not (ab.REPO / ".git").exists(), reason="not a gi
 
 
 def test_rename_imports_renames_the_packages_and_nothing_else() -> None:
-    src = ("from swarm_ta_env.engine import SwarmEngine\n"
+    src = ("from swarm_ta_env.sim.engine import SwarmEngine\n"
            "import swarm_ta_env\n"
            "from agents.registry import make_policy\n"
            "from agents import loop\n"

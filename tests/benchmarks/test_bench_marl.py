@@ -1,4 +1,4 @@
-"""benchmarks/bench_marl.py: figure dicts of the multi-agent env benchmarks (not timed tests)."""
+"""benchmarks/throughput/envs.py: figure dicts of the multi-agent env benchmarks (not timed tests)."""
 
 from __future__ import annotations
 
@@ -6,7 +6,7 @@ import pytest
 
 pytest.importorskip("torchrl")
 
-from benchmarks import bench_marl as M
+from benchmarks.throughput import envs as M
 
 
 def test_native_figures_are_the_best_window_and_targets_apply_only_to_the_issue_setting():

@@ -1,4 +1,4 @@
-"""The atomic counter that threads hand out chunks of work with (:mod:`swarm_ta_env.atomics`)."""
+"""The atomic counter that threads hand out chunks of work with (:mod:`swarm_ta_env.sim.threaded.atomics`)."""
 
 from __future__ import annotations
 
@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 from numba import njit, prange
 
-from swarm_ta_env.atomics import fetch_add
+from swarm_ta_env.sim.threaded.atomics import fetch_add
 
 
 @njit

@@ -177,7 +177,7 @@ def test_scenario_bad_fields() -> None:
 
 
 def test_initial_genomes_follow_the_configured_range() -> None:
-    from swarm_ta_env.layout import GENOME
+    from swarm_ta_env.sim.layout import GENOME
 
     engine = SwarmEngine(WorldConfig(init_genome_low=0.3, init_genome_high=0.5), make_scenario("scenario1"),
                          0.5, 64)

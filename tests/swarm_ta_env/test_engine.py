@@ -1,7 +1,7 @@
 """The batched engine against the slow per-robot reference, bit for bit, and determinism.
 
 STYLE.md (JaxMARL note): the fast implementation is checked against a slow, obviously-correct
-one (:mod:`swarm_ta_env.reference`), with exact equality of every state field at every tick,
+one (:mod:`tests.reference_sim`), with exact equality of every state field at every tick,
 under a deterministic policy that uses every message field.
 """
 
@@ -15,8 +15,8 @@ import numpy as np
 import pytest
 
 from swarm_ta_env import GaussianMixture, Scenario, SwarmEngine, WorldConfig
-from swarm_ta_env import layout as L
-from swarm_ta_env.reference import ReferenceSwarm
+from swarm_ta_env.sim import layout as L
+from tests.reference_sim import ReferenceSwarm
 
 SEEDS = [3, 17, 2024]
 

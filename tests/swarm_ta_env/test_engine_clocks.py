@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from swarm_ta_env import GaussianMixture, Scenario, SwarmEngine, WorldConfig
-from swarm_ta_env.ticks import Actions
+from swarm_ta_env.sim.ticks import Actions
 
 pytestmark = pytest.mark.usefixtures("one_numba_thread")
 WORLD = WorldConfig(duration_s=0.6, n_robots=10)  # 60 ticks

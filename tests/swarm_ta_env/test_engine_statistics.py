@@ -13,7 +13,7 @@ import numpy as np
 import pytest
 
 from swarm_ta_env import SwarmEngine, WorldConfig
-from swarm_ta_env import layout as L
+from swarm_ta_env.sim import layout as L
 
 pytestmark = pytest.mark.usefixtures("one_numba_thread")
 

@@ -1,5 +1,5 @@
-"""The grid update of the parallel tick (:func:`swarm_ta_env.grid.update_grid`) gives the
-arrays of a full rebuild (:func:`swarm_ta_env.grid.build_grid`) bit for bit, for hand-made
+"""The grid update of the parallel tick (:func:`swarm_ta_env.sim.grid.update_grid`) gives the
+arrays of a full rebuild (:func:`swarm_ta_env.sim.grid.build_grid`) bit for bit, for hand-made
 moves: none, one robot, robots into and out of the same cells, into empty cells and the last
 cell, and so many that it falls back to the rebuild."""
 
@@ -9,11 +9,11 @@ import numpy as np
 import pytest
 from numba import njit
 
-from swarm_ta_env import layout as L
 from swarm_ta_env.config import WorldConfig
-from swarm_ta_env.engine import SwarmEngine
-from swarm_ta_env.grid import build_grid, copy_positions, update_grid
-from swarm_ta_env.state import BatchArrays, env_of, params_of
+from swarm_ta_env.sim import layout as L
+from swarm_ta_env.sim.engine import SwarmEngine
+from swarm_ta_env.sim.grid import build_grid, copy_positions, update_grid
+from swarm_ta_env.sim.state import BatchArrays, env_of, params_of
 
 
 @njit(_nrt=False)

@@ -1,4 +1,4 @@
-"""Parallelism inside one environment (issue 12, :mod:`swarm_ta_env.parallel`) changes no
+"""Parallelism inside one environment (issue 12, :mod:`swarm_ta_env.sim.threaded.parallel`) changes no
 result: a batch of one large swarm split over the threads gives the serial kernels' run bit for
 bit, whatever the thread count, tick by tick and fused, and it matches the reference simulator.
 
@@ -16,10 +16,10 @@ import pytest
 from agents.base import LoopView
 from agents.loop import run_episodes
 from agents.registry import make_policy
-from swarm_ta_env import batch_kernels as BK
 from swarm_ta_env.config import WorldConfig
-from swarm_ta_env.engine import SwarmEngine
-from swarm_ta_env.state import SCRATCH_FIELDS
+from swarm_ta_env.sim import batch_kernels as BK
+from swarm_ta_env.sim.engine import SwarmEngine
+from swarm_ta_env.sim.state import SCRATCH_FIELDS
 from tests.swarm_ta_env.test_engine import AGREEMENT_CASES, SEEDS, run_agreement
 
 WORLDS = {

@@ -13,8 +13,8 @@ import pytest
 
 from swarm_ta_env import GaussianMixture, Scenario, WorldConfig
 from swarm_ta_env import swarm_task_allocation_v0 as stav0
-from swarm_ta_env.engine import SwarmEngine
-from swarm_ta_env.state import CACHE_LINE, SCRATCH_FIELDS
+from swarm_ta_env.sim.engine import SwarmEngine
+from swarm_ta_env.sim.state import CACHE_LINE, SCRATCH_FIELDS
 
 pytestmark = pytest.mark.usefixtures("one_numba_thread")
 PICKLERS = [pytest.param(pickle, id="pickle"), pytest.param(cloudpickle, id="cloudpickle")]

@@ -1,4 +1,4 @@
-"""Tests of the drawing (swarm_ta_env/render.py) through the env's render()."""
+"""Tests of the drawing (swarm_ta_env/envs/render.py) through the env's render()."""
 
 from __future__ import annotations
 
@@ -11,7 +11,7 @@ from pettingzoo.test import render_test
 
 from swarm_ta_env import WorldConfig, make_scenario
 from swarm_ta_env import swarm_task_allocation_v0 as stav0
-from swarm_ta_env.render import DPI, FIGSIZE_IN, SwarmRenderer, column_envelope, comm_links
+from swarm_ta_env.envs.render import DPI, FIGSIZE_IN, SwarmRenderer, column_envelope, comm_links
 
 FRAME_SHAPE = (int(FIGSIZE_IN[1] * DPI), int(FIGSIZE_IN[0] * DPI), 3)
 

@@ -1,4 +1,4 @@
-"""Reward modes (swarm_ta_env.rewards): the team reward is the mean local reward, the difference
+"""Reward modes (swarm_ta_env.envs.rewards): the team reward is the mean local reward, the difference
 reward equals a brute-force G - G_{-n}, and the envs pay them at the robots' loop ticks."""
 
 from __future__ import annotations
@@ -6,11 +6,11 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from swarm_ta_env import rewards as R
 from swarm_ta_env import swarm_task_allocation_v0
 from swarm_ta_env.config import WorldConfig
-from swarm_ta_env.engine import SwarmEngine
+from swarm_ta_env.envs import rewards as R
 from swarm_ta_env.scenarios import make_scenario
+from swarm_ta_env.sim.engine import SwarmEngine
 
 SCEN = make_scenario("scenario2")
 

@@ -1,4 +1,4 @@
-"""The random streams (swarm_ta_env.rng) against a pure-Python xoshiro256** and scipy.
+"""The random streams (swarm_ta_env.sim.rng) against a pure-Python xoshiro256** and scipy.
 
 Statistical tests use fixed seeds, so they are deterministic; each threshold is the one a
 correct implementation would fail with probability <= 1e-3 on a fresh seed.
@@ -13,7 +13,7 @@ import pytest
 from scipy import stats
 from scipy.special import ndtr, ndtri
 
-from swarm_ta_env.rng import (
+from swarm_ta_env.sim.rng import (
     exponential,
     next_u64,
     normal,
@@ -218,7 +218,7 @@ def test_streams_of_different_seeds_and_roles_are_independent() -> None:
 def test_uniform_open_stays_below_one_for_the_top_word() -> None:
     # craft a xoshiro256** state whose next output has its top 53 bits set (k = 2**53 - 1),
     # the one word for which (k + 1/2) 2**-53 rounds to 1.0 in float64
-    from swarm_ta_env.rng import exponential, uniform_open
+    from swarm_ta_env.sim.rng import exponential, uniform_open
 
     mask, target = 2**64 - 1, 2**64 - 1  # output = rotl(s1 * 5, 7) * 9
     y = target * pow(9, -1, 2**64) & mask

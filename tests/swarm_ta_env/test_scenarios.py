@@ -8,8 +8,8 @@ import numpy as np
 import pytest
 
 from swarm_ta_env import Scenario, SwarmEngine, WorldConfig, make_scenario, scenario_names
-from swarm_ta_env import layout as L
 from swarm_ta_env.scenarios import GaussianMixture, mixture_value
+from swarm_ta_env.sim import layout as L
 
 
 def bump(x: float, c: float, s: float = 0.2) -> float:

@@ -1,13 +1,13 @@
-"""The named state records (swarm_ta_env/state.py): the names the kernels read are the arrays
+"""The named state records (swarm_ta_env/sim/state.py): the names the kernels read are the arrays
 Python holds, in the same order, with the same values."""
 
 from __future__ import annotations
 
 import numpy as np
 
-from swarm_ta_env import layout as L
-from swarm_ta_env.engine import EngineState
-from swarm_ta_env.state import N_PARAMS, BatchArrays, Params, params_of, params_row, robots_of
+from swarm_ta_env.sim import layout as L
+from swarm_ta_env.sim.engine import EngineState
+from swarm_ta_env.sim.state import N_PARAMS, BatchArrays, Params, params_of, params_row, robots_of
 
 
 def test_engine_state_lists_the_kernels_arrays_in_their_order() -> None:
@@ -45,7 +45,7 @@ def test_robot_names_are_views_of_the_layout_rows() -> None:
 
 
 def test_zeros_aligned_starts_a_cache_line_and_is_a_plain_zero_array() -> None:
-    from swarm_ta_env.state import CACHE_LINE, zeros_aligned
+    from swarm_ta_env.sim.state import CACHE_LINE, zeros_aligned
 
     for shape, dtype in (((3, 5, 28, 4), np.float64), ((7,), np.int32), (9, np.bool_),
                          ((2, 0, 4), np.float64), ((3, 1), np.uint64)):
@@ -63,7 +63,7 @@ def test_zeros_aligned_starts_a_cache_line_and_is_a_plain_zero_array() -> None:
 def test_every_inbox_row_starts_a_cache_line_so_no_slot_straddles_two() -> None:
     # a slot is 4 float64 (32 bytes); with an even capacity every robot's row starts a line
     from swarm_ta_env import WorldConfig
-    from swarm_ta_env.state import CACHE_LINE
+    from swarm_ta_env.sim.state import CACHE_LINE
 
     world = WorldConfig(n_robots=5, inbox_capacity=6)
     st = EngineState.allocate(3, world, 4, 5, True, False, np.zeros(N_PARAMS), np.zeros((1, 3)),

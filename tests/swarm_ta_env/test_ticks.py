@@ -1,4 +1,4 @@
-"""The one tick sequence (swarm_ta_env/ticks.py): SwarmEngine.run with a compiled policy runs
+"""The one tick sequence (swarm_ta_env/sim/ticks.py): SwarmEngine.run with a compiled policy runs
 exactly the ticks that begin_tick / end_tick run with the same actions."""
 
 from __future__ import annotations
@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 
 from swarm_ta_env import SwarmEngine, WorldConfig
-from swarm_ta_env.ticks import Actions
+from swarm_ta_env.sim.ticks import Actions
 
 pytestmark = pytest.mark.usefixtures("one_numba_thread")
 WORLD = WorldConfig(duration_s=1.0, n_robots=12)

@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from swarm_ta_env.metrics import two_groups
+from swarm_ta_env.sim.metrics import two_groups
 
 
 def _brute_best_split(x: np.ndarray) -> tuple[float, float, float]:

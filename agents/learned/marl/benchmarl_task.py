@@ -48,7 +48,7 @@ class SwarmTaskClass(TaskClass):
         if not continuous_actions:
             raise ValueError("the swarm tasks have continuous actions only")
         from swarm_ta_env.config import WorldConfig
-        from swarm_ta_env.torchrl import make_env
+        from swarm_ta_env.envs.torchrl import make_env
 
         c = self._config()
         world = WorldConfig(n_robots=c["n_robots"], duration_s=c["duration_s"], control="sync",

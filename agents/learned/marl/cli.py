@@ -18,7 +18,7 @@ from agents.command import print_summary, run_standalone
 from agents.learned.codes import CODE_KINDS, code_length
 from agents.learned.landscapes import LANDSCAPE_FAMILIES
 from swarm_ta_env.config import WorldConfig, check_range
-from swarm_ta_env.rewards import REWARD_MODES
+from swarm_ta_env.envs.rewards import REWARD_MODES
 from swarm_ta_env.scenarios import scenario_names
 
 

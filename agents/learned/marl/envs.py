@@ -110,7 +110,7 @@ class FeatureTransform(Transform):
 def native_available() -> bool:
     """True when ``swarm_ta_env.torchrl.make_env`` (issue 10) is importable."""
     try:
-        from swarm_ta_env.torchrl import make_env  # noqa: F401
+        from swarm_ta_env.envs.torchrl import make_env  # noqa: F401
     except ImportError:
         return False
     return True
@@ -122,7 +122,7 @@ def make_train_env(num_envs: int, scenario: Any = "scenario1", w: float = 0.5, *
                    backend: str = "auto", reward: str = "individual") -> EnvBase:
     """A sync-mode, one-step-per-control-loop batched env with the native keys (see module);
     ``features`` (its code_dim and code_kind win over ``code_dim``) adds the code and the
-    features; ``reward`` is the env's reward mode (:mod:`swarm_ta_env.rewards`)."""
+    features; ``reward`` is the env's reward mode (:mod:`swarm_ta_env.envs.rewards`)."""
     check_choice("backend", backend, BACKENDS)
     check_range("num_envs", num_envs, 1, integer=True)
     if backend == "auto":
@@ -153,7 +153,7 @@ def _native_env(num_envs: int, scenario: Any, w: float, world: WorldConfig | Non
     """``swarm_ta_env.torchrl.make_env`` in sync mode with one decision per control loop
     (``ticks_per_step`` = the loop period in ticks), normalised float32 actions."""
     from agents.learned.vec_env import TRAIN_WORLD
-    from swarm_ta_env.torchrl import make_env
+    from swarm_ta_env.envs.torchrl import make_env
 
     world = world or TRAIN_WORLD
     if world.control != "sync":

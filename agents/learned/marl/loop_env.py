@@ -27,9 +27,9 @@ from torchrl.envs import EnvBase
 
 from agents.learned.landscapes import LandscapeFamily
 from agents.learned.marl.features import N_OWN, N_SLOT
-from swarm_ta_env import layout as L
 from swarm_ta_env.config import WorldConfig, check_range
 from swarm_ta_env.scenarios import Scenario
+from swarm_ta_env.sim import layout as L
 
 STATE_FIELDS = ("x", "pi", "y", "rho", "acting", "pos_x", "pos_y", "cos", "sin")
 DEFAULT_RHO_SCALE = 5.0  # the native env's default (swarm_ta_env.envs.contract.DEFAULT_RHO_SCALE)
@@ -67,7 +67,7 @@ class SwarmLoopEnv(EnvBase):
             with ``landscapes``). world: a sync world (default 60 s, loops every 0.1 s).
         landscapes: draw (f, g, w) per environment and episode. seed: episode stream seed.
         rho_scale: rho of the action a2 = 1. n_slots: message slots per observation (N - 1).
-        reward: ``"individual"`` (Pi_n), ``"team"`` or ``"difference"`` (:mod:`swarm_ta_env.rewards`).
+        reward: ``"individual"`` (Pi_n), ``"team"`` or ``"difference"`` (:mod:`swarm_ta_env.envs.rewards`).
     """
 
     batch_locked = True

@@ -52,7 +52,7 @@ from agents.learned.marl.networks import (
     make_critic,
 )
 from swarm_ta_env.config import WorldConfig, check_choice, check_range
-from swarm_ta_env.rewards import check_reward_mode
+from swarm_ta_env.envs.rewards import check_reward_mode
 from swarm_ta_env.scenarios import make_scenario
 
 FORMAT = "swarm_ta_torchrl"
@@ -129,7 +129,7 @@ def train_marl(algo: str = "mappo", scenario: Any = "scenario1", w: float = 0.5,
         landscapes: "random" or a family: regime (b), a fresh (f, g, w) per env and episode.
         world: sync world (default 60 s, loops every 0.1 s). backend: see make_train_env.
         reward: the env's reward mode, ``"individual"`` (Pi_n, the paper's), ``"team"`` or
-            ``"difference"`` (:mod:`swarm_ta_env.rewards`).
+            ``"difference"`` (:mod:`swarm_ta_env.envs.rewards`).
         share_params: one actor for every robot (True) or one parameter set per robot.
         threads: torch AND numba threads while training (restored after); None leaves them.
             Default 1: their two OpenMP pools contend for the cores otherwise (measured 10x

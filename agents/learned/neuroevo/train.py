@@ -6,7 +6,7 @@ runs in ONE batch of the common loop (:func:`agents.loop.run_episodes`, engine p
 is candidate b // episodes_per_candidate on episode seed ``seeds[b % episodes_per_candidate]``.
 
 - Fitness = team fitness = the episode's ``mean_total`` (the noise-free F(t) = (1 - w) L(t) +
-  w G(t) of :mod:`swarm_ta_env.metrics`, averaged over the ticks), averaged over the
+  w G(t) of :mod:`swarm_ta_env.sim.metrics`, averaged over the ticks), averaged over the
   candidate's episodes. CMA-ES minimises, so it is told -fitness. No robot's own reward plays
   any part: selection acts on the group's performance only (Ferrante et al. 2015).
 - Common random numbers: all candidates of one generation see the same episode seeds (so the

@@ -12,8 +12,8 @@ from agents.learned.landscapes import LandscapeFamily
 from agents.learned.observation import ObservationSettings
 from agents.learned.vec_env import SwarmVecEnv
 from swarm_ta_env import GaussianMixture, Scenario, SwarmEngine, WorldConfig
-from swarm_ta_env import layout as L
 from swarm_ta_env.scenarios import mixture_value
+from swarm_ta_env.sim import layout as L
 
 STEPS_PER_EPISODE = 19  # 2 s at one loop per 0.1 s: 20 loops, 19 transitions
 FILL = ObservationSettings().feature_names().index("history_fill")

@@ -1,10 +1,10 @@
 """The compiled dynamics: ONE implementation of SPEC sections 1-2, per environment.
 
 Each ``*_env`` function advances one environment, reading its named state
-(:mod:`swarm_ta_env.state`: ``s`` an EnvState, ``p`` its Params, ``land`` its Landscape); the
-neighbour grid lives in :mod:`swarm_ta_env.grid`, the measurement and messages in
-:mod:`swarm_ta_env.comms`, the tick sequence with a compiled policy in
-:mod:`swarm_ta_env.ticks`, and :mod:`swarm_ta_env.batch_kernels` runs them over a batch
+(:mod:`swarm_ta_env.sim.state`: ``s`` an EnvState, ``p`` its Params, ``land`` its Landscape); the
+neighbour grid lives in :mod:`swarm_ta_env.sim.grid`, the measurement and messages in
+:mod:`swarm_ta_env.sim.comms`, the tick sequence with a compiled policy in
+:mod:`swarm_ta_env.sim.ticks`, and :mod:`swarm_ta_env.sim.batch_kernels` runs them over a batch
 (``prange`` over environments, which share nothing). Everything else (the PettingZoo env, the
 SB3 adapter, the fused rule-based runner) goes through :class:`swarm_ta_env.SwarmEngine`.
 
@@ -40,12 +40,12 @@ import math
 import numpy as np
 from numba import njit
 
-from swarm_ta_env import layout as L
-from swarm_ta_env.comms import broadcast_env, measure_broadcast_env, measure_env
-from swarm_ta_env.grid import build_grid, gather
-from swarm_ta_env.rng import exponential, uniform_open
 from swarm_ta_env.scenarios import mixture_value
-from swarm_ta_env.state import EnvState, Grid, Landscape, Params, Robots
+from swarm_ta_env.sim import layout as L
+from swarm_ta_env.sim.comms import broadcast_env, measure_broadcast_env, measure_env
+from swarm_ta_env.sim.grid import build_grid, gather
+from swarm_ta_env.sim.rng import exponential, uniform_open
+from swarm_ta_env.sim.state import EnvState, Grid, Landscape, Params, Robots
 
 __all__ = ["apply_env", "begin_tick_env", "broadcast_env", "build_grid", "clocks_env",
            "end_tick_env", "gather", "measure_broadcast_env", "measure_env", "motion_env",

@@ -1,6 +1,6 @@
-"""Measurement and messages of a tick (steps 4a-4b of :mod:`swarm_ta_env.kernels`), per
+"""Measurement and messages of a tick (steps 4a-4b of :mod:`swarm_ta_env.sim.kernels`), per
 environment: a firing robot's local mean genome and Pi, its broadcast, and the inbox or
-snapshot delivery. Robots in range come from :func:`swarm_ta_env.grid.gather` (into
+snapshot delivery. Robots in range come from :func:`swarm_ta_env.sim.grid.gather` (into
 ``s.grid.buf``), in index order, the robot itself included.
 
 Records are taken apart once per environment and tick (``r = s.robots`` ...): the per-robot
@@ -13,11 +13,11 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-from swarm_ta_env import layout as L
-from swarm_ta_env.grid import gather
-from swarm_ta_env.rng import normal
 from swarm_ta_env.scenarios import mixture_value
-from swarm_ta_env.state import EnvState, Inbox, Landscape, Params, Robots
+from swarm_ta_env.sim import layout as L
+from swarm_ta_env.sim.grid import gather
+from swarm_ta_env.sim.rng import normal
+from swarm_ta_env.sim.state import EnvState, Inbox, Landscape, Params, Robots
 
 
 @njit(cache=True, inline="always", _nrt=False)

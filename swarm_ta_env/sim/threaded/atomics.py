@@ -3,7 +3,7 @@ in one indivisible step (LLVM's ``atomicrmw add``) and returns the value it held
 the threads of a parallel loop can hand out chunks of work among themselves (work sharing):
 a thread that is done, or was descheduled by a busy host, takes the next chunk, and none
 waits for a fixed share. Which thread does a chunk never changes a value when the chunks'
-work is independent (:func:`swarm_ta_env.pipeline.claim_motion_steps`).
+work is independent (:func:`swarm_ta_env.sim.threaded.pipeline.claim_motion_steps`).
 """
 
 from __future__ import annotations

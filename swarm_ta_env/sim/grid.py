@@ -8,7 +8,7 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-from swarm_ta_env.state import Grid, Params, Robots
+from swarm_ta_env.sim.state import Grid, Params, Robots
 
 
 @njit(cache=True, inline="always", _nrt=False)

@@ -1,7 +1,7 @@
-"""Storage order of the engine's arrays (kernels read names, :mod:`swarm_ta_env.state`).
+"""Storage order of the engine's arrays (kernels read names, :mod:`swarm_ta_env.sim.state`).
 
 Robot state is stored as one float64 block ``robots[B, N_FIELDS, N]`` (field-major, so each
-field is a contiguous row of N robots); :func:`swarm_ta_env.state.robots_of` names the rows
+field is a contiguous row of N robots); :func:`swarm_ta_env.sim.state.robots_of` names the rows
 for the kernels, and Python-side views (``SwarmEngine.genomes`` ...) index them with these
 constants. Per-run metrics are ``metrics[B, N_METRICS]``, series ``series[B, S, T]``, messages
 ``(x, Pi, y, rho)`` in the last axis of the inbox arrays.

@@ -118,9 +118,9 @@ def team_terms(positions: np.ndarray, genomes: np.ndarray, radius: float, w: np.
 
 
 def engine_landscapes(engine: Any) -> tuple[np.ndarray, Any, Any]:
-    """(w float64[B], f, g) of a :class:`~swarm_ta_env.engine.SwarmEngine`; ``f(x, env)``
+    """(w float64[B], f, g) of a :class:`~swarm_ta_env.sim.engine.SwarmEngine`; ``f(x, env)``
     evaluates env ``env``'s own landscape (its table after ``set_landscapes``) at x."""
-    from swarm_ta_env.state import Params
+    from swarm_ta_env.sim.state import Params
 
     B = engine.n_envs
     if engine.compiled:

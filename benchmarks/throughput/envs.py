@@ -82,7 +82,7 @@ def measure_native(num_envs: int = 256, n_robots: int = 20, *, loop: str = "step
     ``env.rollout(100, break_when_any_done=False)`` (TorchRL's own loop, data stacked)."""
     check_choice("loop", loop, ("step", "rollout"))
     check_range("seconds", seconds, 0)
-    from swarm_ta_env.torchrl import make_env
+    from swarm_ta_env.envs.torchrl import make_env
 
     with threads(numba_threads, torch_threads) as used:
         env = make_env(num_envs, n_robots, seed=0, **env_kwargs)
@@ -120,7 +120,7 @@ def measure_action_guard(num_envs: int = 256, n_robots: int = 20, *, seconds: fl
     ``guard_us`` and ``step_us`` are the two times in microseconds (best window of each)."""
     check_range("seconds", seconds, 0)
     from swarm_ta_env.envs.contract import check_finite_actions
-    from swarm_ta_env.torchrl import make_env
+    from swarm_ta_env.envs.torchrl import make_env
 
     with threads(numba_threads, torch_threads) as used:
         env = make_env(num_envs, n_robots, seed=0)
@@ -152,7 +152,7 @@ def measure_sync_decisions(num_envs: int = 256, n_robots: int = 20, *, seconds: 
     ticks): ``ticks_per_step=10`` against ``FrameSkipTransform(10)`` on a one-tick env."""
     from torchrl.envs import FrameSkipTransform, TransformedEnv
 
-    from swarm_ta_env.torchrl import make_env
+    from swarm_ta_env.envs.torchrl import make_env
 
     out = []
     with threads(numba_threads, torch_threads) as used:
@@ -247,7 +247,7 @@ def run_all(*, seconds: float = 2.0) -> list[dict[str, Any]]:
     return out
 
 
-if __name__ == "__main__":  # python -m benchmarks.bench_marl
+if __name__ == "__main__":  # python -m benchmarks.throughput.envs
     for r in run_all():
         flag = "" if r["met"] is None else ("  (target met)" if r["met"] else "  (target MISSED)")
         print(f"{r['name']:<48} {r['rate']:>10.3g} {r['unit']}{flag}")

@@ -23,8 +23,8 @@ import numpy as np
 from numba import njit
 from numba.extending import overload
 
-from swarm_ta_env.kernels import begin_tick_env, end_tick_env
-from swarm_ta_env.state import EnvState, Landscape, Params
+from swarm_ta_env.sim.kernels import begin_tick_env, end_tick_env
+from swarm_ta_env.sim.state import EnvState, Landscape, Params
 
 
 def policy_env(pol: Any, b: int) -> Any:
@@ -45,15 +45,15 @@ def register_policy(cls: type, env_view: Callable, act: Callable) -> None:
     environment b's policy record, ``act(pol_b, s, tick, out)`` fills out float64[3, N] with
     the new (x, y, rho) of environment state ``s`` at tick ``tick`` (only the firing robots'
     entries are applied). Both are ``@njit(cache=True, _nrt=False)`` functions, like every
-    kernel of the tick (see :mod:`swarm_ta_env.state`: a function that returns views must not
+    kernel of the tick (see :mod:`swarm_ta_env.sim.state`: a function that returns views must not
     count references when its callers do not).
 
     ``act`` may read the robots' genome and message fields (genome, pi, msg_y, msg_rho,
     f_cache, xbar_local, n_in_range, noise_*), ``fires`` and the inbox, and its own record;
     it must not read the motion fields (positions, headings, timers, clocks) or the grid:
-    a single large swarm (:mod:`swarm_ta_env.parallel`) moves its robots for the next tick
+    a single large swarm (:mod:`swarm_ta_env.sim.threaded.parallel`) moves its robots for the next tick
     while the policy decides (the other threads, and this one once the policy is done, share
-    out those motion steps in chunks: :func:`swarm_ta_env.pipeline.claim_motion_steps`)."""
+    out those motion steps in chunks: :func:`swarm_ta_env.sim.threaded.pipeline.claim_motion_steps`)."""
     _REGISTERED.add(cls)
 
     @overload(policy_env, jit_options={"_nrt": False})
@@ -74,7 +74,7 @@ def check_policy(pol: Any) -> None:
     :func:`register_policy` (what :meth:`swarm_ta_env.SwarmEngine.run` accepts)."""
     if type(pol) not in _REGISTERED:
         raise TypeError(f"{type(pol).__name__} is not a registered compiled policy (see "
-                        "swarm_ta_env.ticks.register_policy; e.g. ticks.Actions(x, y, rho) or "
+                        "swarm_ta_env.sim.ticks.register_policy; e.g. ticks.Actions(x, y, rho) or "
                         "a rule-based policy's .compiled())")
 
 

@@ -9,7 +9,7 @@ robots' 20 fields of environment b are the rows of one block ``robots[b]`` (floa
 so every field is contiguous over robots and one environment's fields sit together in memory.
 :func:`env_of` cuts the per-environment record out of the batch (views, no copies) inside the
 compiled code; Python passes the batch as plain arrays (``kernel(*state.arrays())``), which
-numba's dispatcher types fast. The field order of the block is :mod:`swarm_ta_env.layout`'s,
+numba's dispatcher types fast. The field order of the block is :mod:`swarm_ta_env.sim.layout`'s,
 which only this module and Python-side views use.
 
 Reference counts: the kernels of the tick (this module's record builders, kernels, grid,
@@ -29,8 +29,8 @@ from typing import Any, NamedTuple
 import numpy as np
 from numba import njit
 
-from swarm_ta_env import layout as L
 from swarm_ta_env.config import WorldConfig
+from swarm_ta_env.sim import layout as L
 
 
 class Robots(NamedTuple):
@@ -63,7 +63,7 @@ class Grid(NamedTuple):
     ``items[start[c]:start[c + 1]]`` in index order, and ``x[t]``, ``y[t]`` are the position of
     robot ``items[t]`` (the positions in cell order: a range query then reads a few contiguous
     runs instead of one scattered robot after another); ``cell_of[i]``; ``buf`` is the scratch
-    list of robots in range that :func:`swarm_ta_env.grid.gather` fills."""
+    list of robots in range that :func:`swarm_ta_env.sim.grid.gather` fills."""
 
     start: np.ndarray  # int32[ncell + 1]
     items: np.ndarray  # int32[N]

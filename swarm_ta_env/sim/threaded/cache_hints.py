@@ -1,7 +1,7 @@
 """A cache hint for the compiled kernels: :func:`prefetch` asks the CPU to start loading an
 array element that a kernel will read soon (LLVM's ``llvm.prefetch``). It changes no value,
 only when memory arrives; the parallel measurement of one large swarm
-(:mod:`swarm_ta_env.parallel`) uses it for the robots it will visit next, whose data lie
+(:mod:`swarm_ta_env.sim.threaded.parallel`) uses it for the robots it will visit next, whose data lie
 scattered in memory.
 """
 

@@ -1,7 +1,7 @@
 """The batched engine: B independent environments of N robots, stepped tick by tick.
 
-:class:`SwarmEngine` owns the state arrays (:class:`swarm_ta_env.state.EngineState`, named
-per environment by :mod:`swarm_ta_env.state`) and drives the compiled kernels. A tick is split where the
+:class:`SwarmEngine` owns the state arrays (:class:`swarm_ta_env.sim.state.EngineState`, named
+per environment by :mod:`swarm_ta_env.sim.state`) and drives the compiled kernels. A tick is split where the
 controller acts::
 
     engine.reset(seeds)                    # one seed per environment
@@ -11,7 +11,7 @@ controller acts::
         engine.end_tick(x, y, rho)         # float[B, N]; only the firing entries are read
     results = engine.episode_metrics()
 
-or, for a compiled policy (:mod:`swarm_ta_env.ticks`), whole ticks in one kernel:
+or, for a compiled policy (:mod:`swarm_ta_env.sim.ticks`), whole ticks in one kernel:
 ``engine.run(policy_record)``. Every adapter (PettingZoo, SB3, the rule-based runner) is a
 thin layer on these calls.
 
@@ -28,20 +28,20 @@ from typing import Any
 import numba
 import numpy as np
 
-from swarm_ta_env import batch_kernels as BK
-from swarm_ta_env import layout as L
 from swarm_ta_env.config import WorldConfig, check_range
-from swarm_ta_env.metrics import episode_metrics
-from swarm_ta_env.rng import seed_states
 from swarm_ta_env.scenarios import GaussianMixture, Scenario, make_scenario
-from swarm_ta_env.state import EngineState, Params, params_row
-from swarm_ta_env.ticks import check_policy
+from swarm_ta_env.sim import batch_kernels as BK
+from swarm_ta_env.sim import layout as L
+from swarm_ta_env.sim.metrics import episode_metrics
+from swarm_ta_env.sim.rng import seed_states
+from swarm_ta_env.sim.state import EngineState, Params, params_row
+from swarm_ta_env.sim.ticks import check_policy
 
 _EMPTY_TABLE = np.zeros((1, 3), dtype=np.float64)
 
 
 def build_params(world: WorldConfig, scenario: Scenario, w: float) -> np.ndarray:
-    """The float64 row of :class:`swarm_ta_env.state.Params` the kernels read."""
+    """The float64 row of :class:`swarm_ta_env.sim.state.Params` the kernels read."""
     reach = max(world.comm_range_m, world.sense_range_m)
     max_cells = 2 * math.ceil(math.sqrt(world.n_robots)) + 1
     ncx = max_cells if reach <= 0 else int(min(max(1, math.floor(world.arena_side_m / reach)), max_cells))
@@ -69,7 +69,7 @@ class SwarmEngine:
         record_series: keep L(t), G(t), xbar(t) as well as F(t) for every tick.
         record_genomes: keep every genome at every tick (``traj``, for Fig. 8-style plots).
         intra_env_min_robots: a batch of ONE environment with at least this many robots
-            splits its robots over numba's threads (:mod:`swarm_ta_env.parallel`) when more
+            splits its robots over numba's threads (:mod:`swarm_ta_env.sim.threaded.parallel`) when more
             than one thread is set. Results are bit-identical either way; this only chooses
             the faster path (below about 2,000 robots the thread launches cost more than they
             save; measured in ``benchmarks/throughput``).
@@ -221,7 +221,7 @@ class SwarmEngine:
     def run(self, policy: Any, until: int | None = None) -> None:
         """Run whole ticks up to tick ``until`` (default: the episode's end) in one compiled
         kernel, with a compiled policy: a NamedTuple registered by
-        :func:`swarm_ta_env.ticks.register_policy` (e.g. ``ticks.Actions(x, y, rho)``).
+        :func:`swarm_ta_env.sim.ticks.register_policy` (e.g. ``ticks.Actions(x, y, rho)``).
         Needs a compiled landscape and no tick begun."""
         check_policy(policy)
         stop = self.n_ticks if until is None else int(until)

@@ -1,12 +1,12 @@
 """Parallelism inside ONE environment, for a batch of one large swarm (issue 12): the same tick
-as :mod:`swarm_ta_env.kernels` / :mod:`swarm_ta_env.comms`, split so that the per-robot work
+as :mod:`swarm_ta_env.sim.kernels` / :mod:`swarm_ta_env.sim.comms`, split so that the per-robot work
 runs on every numba thread while every result stays bit-identical to the serial kernels,
 whatever the thread count (tested against the serial path, which is itself tested against the
 reference simulator).
 
 How each step of the tick is split (N robots, T threads):
 
-1. motion: every robot's step in parallel (:func:`swarm_ta_env.kernels.motion_step`: robot i
+1. motion: every robot's step in parallel (:func:`swarm_ta_env.sim.kernels.motion_step`: robot i
    writes only its own fields and sees the others at their start-of-tick positions, the
    grid's copy), except the random draws: a robot that starts or ends a turn is only marked;
    then ONE serial pass in index order makes exactly the serial kernel's draws (turn
@@ -24,21 +24,21 @@ How each step of the tick is split (N robots, T threads):
    sender lies in its stripe, and delivers the message to the receivers in its stripe only.
    Every inbox is therefore written by one thread, sender by sender in index order, exactly
    as the serial broadcast writes it; no two threads write the same memory. The data of the
-   next senders are prefetched (:mod:`swarm_ta_env.cache_hints`).
+   next senders are prefetched (:mod:`swarm_ta_env.sim.threaded.cache_hints`).
 5. the policy: serial (its draws come from one stream in firing order), but beside the
    motion steps of the next tick, which read nothing the policy writes and write nothing it
-   reads (:func:`swarm_ta_env.ticks.register_policy` says what a policy may read);
+   reads (:func:`swarm_ta_env.sim.ticks.register_policy` says what a policy may read);
 6. apply and record (L and xbar summed in index order: a parallel reduction would round
    differently) serial, beside the next tick's motion draws and grid, which inside a run is
-   updated from the robots that changed cell (:func:`swarm_ta_env.grid.update_grid`).
+   updated from the robots that changed cell (:func:`swarm_ta_env.sim.grid.update_grid`).
 
-:mod:`swarm_ta_env.pipeline` runs whole ticks with these steps, the next tick's work
+:mod:`swarm_ta_env.sim.threaded.pipeline` runs whole ticks with these steps, the next tick's work
 overlapping the end of the current one.
 
 Only the "inbox" message model with a compiled landscape runs step 4 in parallel; "snapshot"
 and Python landscapes use the serial step 4. These functions keep numba's reference counting
 (they allocate their scratch), so they take whole records as arguments and never call a
-function that returns views of them (see :mod:`swarm_ta_env.state`).
+function that returns views of them (see :mod:`swarm_ta_env.sim.state`).
 """
 
 from __future__ import annotations
@@ -49,13 +49,13 @@ from typing import NamedTuple
 import numpy as np
 from numba import njit, prange
 
-from swarm_ta_env import layout as L
-from swarm_ta_env.cache_hints import prefetch
-from swarm_ta_env.comms import deliver_to, local_mean, measure_broadcast_env, measure_env, measured_pi
-from swarm_ta_env.grid import build_grid, gather
-from swarm_ta_env.kernels import NO_DRAW, motion_arrays, motion_draw, motion_step
-from swarm_ta_env.rng import next_u64, normal, uniform_of_word
-from swarm_ta_env.state import EnvState, Grid, Landscape, Params, Robots
+from swarm_ta_env.sim import layout as L
+from swarm_ta_env.sim.comms import deliver_to, local_mean, measure_broadcast_env, measure_env, measured_pi
+from swarm_ta_env.sim.grid import build_grid, gather
+from swarm_ta_env.sim.kernels import NO_DRAW, motion_arrays, motion_draw, motion_step
+from swarm_ta_env.sim.rng import next_u64, normal, uniform_of_word
+from swarm_ta_env.sim.state import EnvState, Grid, Landscape, Params, Robots
+from swarm_ta_env.sim.threaded.cache_hints import prefetch
 
 _AHEAD = 16  # senders (robots) of prefetch distance (at N = 100,000: 15% off the measurement)
 
@@ -65,7 +65,7 @@ def _hint_block(c: int, ncx: int, cs: np.ndarray, ci: np.ndarray, grid_x: np.nda
                 grid_y: np.ndarray, runs: bool) -> None:
     """Cache hints for the gather of a robot in cell ``c``: the ``start`` entries of its
     3 x 3 block's three columns or (``runs``, once those have arrived) the first slots of the
-    columns' runs of items and positions (what :func:`swarm_ta_env.grid.gather` reads, in
+    columns' runs of items and positions (what :func:`swarm_ta_env.sim.grid.gather` reads, in
     two dependent steps: starts, then runs)."""
     cx = c // ncx
     y0 = max(c - cx * ncx - 1, 0)
@@ -82,7 +82,7 @@ def _hint_block(c: int, ncx: int, cs: np.ndarray, ci: np.ndarray, grid_x: np.nda
 @njit(cache=True, _nrt=False)
 def motion_steps_range(r: Robots, p: Params, g: Grid, tick: int, need: np.ndarray, lo: int,
                   hi: int) -> None:
-    """:func:`swarm_ta_env.kernels.motion_step` of robots lo .. hi - 1 (codes into ``need``)."""
+    """:func:`swarm_ta_env.sim.kernels.motion_step` of robots lo .. hi - 1 (codes into ``need``)."""
     ra, ga = motion_arrays(r, g)
     for i in range(lo, hi):
         need[i] = motion_step(ra, p, ga, i, tick)
@@ -101,7 +101,7 @@ def motion_draws_all(r: Robots, p: Params, g: Grid, rng: np.ndarray, need: np.nd
 @njit(cache=True, parallel=True, _nrt=True)
 def motion_par(r: Robots, p: Params, g: Grid, rng: np.ndarray, tick: int, need: np.ndarray,
                n_chunks: int) -> None:
-    """Step 1 (:func:`swarm_ta_env.kernels.motion_env`): the robots' steps in ``n_chunks``
+    """Step 1 (:func:`swarm_ta_env.sim.kernels.motion_env`): the robots' steps in ``n_chunks``
     parallel chunks, then the draws in index order; ``need`` is int8[N] scratch."""
     n = need.shape[0]
     for t in prange(n_chunks):
@@ -111,7 +111,7 @@ def motion_par(r: Robots, p: Params, g: Grid, rng: np.ndarray, tick: int, need: 
 
 @njit(cache=True, _nrt=False)
 def countdown_range(r: Robots, p: Params, tick: int, fires: np.ndarray, lo: int, hi: int) -> None:
-    """Step 3 (:func:`swarm_ta_env.kernels.clocks_env`) for robots lo .. hi - 1 without the
+    """Step 3 (:func:`swarm_ta_env.sim.kernels.clocks_env`) for robots lo .. hi - 1 without the
     draws: the async countdowns and ``fires`` (sync: every robot at the period's ticks)."""
     if p.sync:
         now = (tick % p.period_ticks) == 0
@@ -144,7 +144,7 @@ def clock_draws(p: Params, fires: np.ndarray, rng: np.ndarray, fire_idx: np.ndar
 def clock_values(clock: np.ndarray, p: Params, fire_idx: np.ndarray, words: np.ndarray, lo: int,
                  hi: int) -> None:
     """The Exp(loop_mean) increments of the clocks of firing robots fire_idx[lo:hi], made of
-    their words exactly as :func:`swarm_ta_env.rng.exponential` makes them of the stream
+    their words exactly as :func:`swarm_ta_env.sim.rng.exponential` makes them of the stream
     (async only)."""
     if p.sync:
         return
@@ -173,7 +173,7 @@ def clock_values_par(r: Robots, p: Params, fire_idx: np.ndarray, words: np.ndarr
 def _deliver(i: int, receivers: np.ndarray, n: int, m: np.ndarray, count: np.ndarray,
              sender: np.ndarray, msg: np.ndarray) -> int:
     """Robot i's message ``m`` (x, Pi, y, rho) into the inboxes of ``receivers[:n]``
-    (:func:`swarm_ta_env.comms.deliver_to`); returns the messages dropped."""
+    (:func:`swarm_ta_env.sim.comms.deliver_to`); returns the messages dropped."""
     dropped = 0
     for q in range(n):
         dropped += deliver_to(count, sender, msg, receivers[q], i, m[0], m[1], m[2], m[3])
@@ -183,7 +183,7 @@ def _deliver(i: int, receivers: np.ndarray, n: int, m: np.ndarray, count: np.nda
 @njit(cache=True, parallel=True, _nrt=True)
 def measure_broadcast_par(s: EnvState, p: Params, land: Landscape, fire_idx: np.ndarray, nf: int,
                           bufs: np.ndarray, words: np.ndarray) -> int:
-    """Steps 4a + 4b (:func:`swarm_ta_env.comms.measure_broadcast_env`, "inbox" model, compiled
+    """Steps 4a + 4b (:func:`swarm_ta_env.sim.comms.measure_broadcast_env`, "inbox" model, compiled
     landscape) for the ``nf`` firing robots ``fire_idx[:nf]``, in stripes of cell columns, one
     per row of the int32[T, 3, N] scratch ``bufs``; returns the messages dropped. Each thread
     also adds the clock increments (:func:`clock_values`) of a share of the firing robots
@@ -290,9 +290,9 @@ class Scratch(NamedTuple):
     ``words`` uint64[N] (raw clock draws), ``bufs`` int32[T, 3, N] (per stripe: a gather buffer
     and the receivers of the last two senders), and the grid update's ``movers``,
     ``old_cells``, ``items2`` int32[N] and ``cells`` int32[2 N]
-    (:func:`swarm_ta_env.grid.update_grid`), and ``claim`` int64[8], the counter of the chunks
+    (:func:`swarm_ta_env.sim.grid.update_grid`), and ``claim`` int64[8], the counter of the chunks
     of motion steps that the threads hand out among themselves
-    (:func:`swarm_ta_env.pipeline.claim_motion_steps`; element 0; the other seven keep other
+    (:func:`swarm_ta_env.sim.threaded.pipeline.claim_motion_steps`; element 0; the other seven keep other
     data off most of its cache line)."""
 
     need: np.ndarray
@@ -349,6 +349,6 @@ def fire_and_measure(s: EnvState, p: Params, land: Landscape, tick: int, w: Scra
 
 @njit(cache=True, _nrt=True)
 def begin_tick_par(s: EnvState, p: Params, land: Landscape, tick: int, n_threads: int) -> None:
-    """Steps 1-4 of tick ``tick`` (:func:`swarm_ta_env.kernels.begin_tick_env`), in parallel
+    """Steps 1-4 of tick ``tick`` (:func:`swarm_ta_env.sim.kernels.begin_tick_env`), in parallel
     (``n_threads``: numba's thread count, the number of stripes)."""
     begin_steps(s, p, land, tick, make_scratch(s.fires.shape[0], n_threads))

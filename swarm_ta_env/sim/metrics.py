@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from swarm_ta_env import layout as L
+from swarm_ta_env.sim import layout as L
 
 METRIC_NAMES = ("peak_local", "peak_global", "peak_total", "peak_time_s", "mean_total",
                 "convergence_time", "final_xbar", "final_genome_std")

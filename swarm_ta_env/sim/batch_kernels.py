@@ -1,7 +1,7 @@
 """Batch entry points of the compiled dynamics: the per-environment functions of
-:mod:`swarm_ta_env.kernels` and :func:`swarm_ta_env.ticks.run_ticks` run over the B
+:mod:`swarm_ta_env.sim.kernels` and :func:`swarm_ta_env.sim.ticks.run_ticks` run over the B
 environments of a batch. Python passes the batch as ``*arrays`` (the arrays of
-:class:`swarm_ta_env.state.BatchArrays`, in order); each kernel names them again and cuts out
+:class:`swarm_ta_env.sim.state.BatchArrays`, in order); each kernel names them again and cuts out
 environment b's records. A batch of one runs serially inside the same kernel (a parallel launch
 wakes every worker thread, which costs more than a tick of one environment); larger batches
 run environments in parallel (``prange``; environments share nothing). Each environment's
@@ -15,12 +15,19 @@ from typing import Any
 from numba import njit, prange, typeof
 from numba.core import types
 
-from swarm_ta_env import layout as L
-from swarm_ta_env.kernels import apply_env, begin_tick_env, broadcast_env, end_tick_env, record_env, start_env
-from swarm_ta_env.parallel import begin_tick_par
-from swarm_ta_env.pipeline import run_ticks_par
-from swarm_ta_env.state import BatchArrays, env_of, landscape_of, params_of
-from swarm_ta_env.ticks import policy_env, run_ticks
+from swarm_ta_env.sim import layout as L
+from swarm_ta_env.sim.kernels import (
+    apply_env,
+    begin_tick_env,
+    broadcast_env,
+    end_tick_env,
+    record_env,
+    start_env,
+)
+from swarm_ta_env.sim.state import BatchArrays, env_of, landscape_of, params_of
+from swarm_ta_env.sim.threaded.parallel import begin_tick_par
+from swarm_ta_env.sim.threaded.pipeline import run_ticks_par
+from swarm_ta_env.sim.ticks import policy_env, run_ticks
 
 
 @njit(cache=True, _nrt=False)
@@ -160,7 +167,7 @@ def _begin_par(arrays, b, compiled, n_threads):
 @njit(cache=True)
 def begin_tick_one_par(b, compiled, n_threads, *arrays):
     """:func:`begin_tick_batch` for environment ``b`` alone, its robots split over
-    ``n_threads`` threads (:mod:`swarm_ta_env.parallel`; the same results)."""
+    ``n_threads`` threads (:mod:`swarm_ta_env.sim.threaded.parallel`; the same results)."""
     _begin_par(arrays, b, compiled, n_threads)
 
 
@@ -175,7 +182,7 @@ def _run_par(arrays, b, pol, stop, out, n_threads):
 @njit(cache=True)
 def run_one_par(b, pol, stop, out, n_threads, *arrays):
     """:func:`run_batch` for environment ``b`` alone, its robots split over ``n_threads``
-    threads (:mod:`swarm_ta_env.parallel`; the same results)."""
+    threads (:mod:`swarm_ta_env.sim.threaded.parallel`; the same results)."""
     _run_par(arrays, b, pol, stop, out, n_threads)
 
 

@@ -1,5 +1,5 @@
 """Whole ticks of ONE large swarm on every thread (issue 12): the steps of
-:mod:`swarm_ta_env.parallel`, with the serial parts of a tick run beside parallel work of the
+:mod:`swarm_ta_env.sim.threaded.parallel`, with the serial parts of a tick run beside parallel work of the
 next one. In :func:`run_ticks_par` tick k + 1 starts while tick k ends::
 
     [policy(k) | motion steps(k + 1)]   [apply, record(k) | motion draws, grid(k + 1)]
@@ -10,7 +10,7 @@ Each bracket is one parallel section whose tasks touch disjoint fields and never
 same stream (in the first, task 0 runs the policy and every thread claims chunks of the motion
 steps, the policy's once it is done: :func:`claim_motion_steps`; the second is two tasks):
 the policy reads the robots' genome and message fields, the inbox and ``fires``
-(:func:`swarm_ta_env.ticks.register_policy`), the motion steps write the motion fields and read
+(:func:`swarm_ta_env.sim.ticks.register_policy`), the motion steps write the motion fields and read
 the grid's copy of the start-of-tick positions; apply and record write genomes, messages, inbox
 counts and the record, the motion draws and the grid update write the motion fields, the
 engine's stream and the grid. So every result equals the serial tick's, bit for bit.
@@ -21,10 +21,11 @@ from __future__ import annotations
 import numpy as np
 from numba import njit, prange
 
-from swarm_ta_env.atomics import fetch_add
-from swarm_ta_env.grid import copy_positions, update_grid
-from swarm_ta_env.kernels import apply_env, record_env
-from swarm_ta_env.parallel import (
+from swarm_ta_env.sim.grid import copy_positions, update_grid
+from swarm_ta_env.sim.kernels import apply_env, record_env
+from swarm_ta_env.sim.state import EnvState, Grid, Landscape, Params, Robots
+from swarm_ta_env.sim.threaded.atomics import fetch_add
+from swarm_ta_env.sim.threaded.parallel import (
     Scratch,
     begin_steps,
     countdown_range,
@@ -33,17 +34,16 @@ from swarm_ta_env.parallel import (
     motion_draws_all,
     motion_steps_range,
 )
-from swarm_ta_env.state import EnvState, Grid, Landscape, Params, Robots
-from swarm_ta_env.ticks import policy_act
+from swarm_ta_env.sim.ticks import policy_act
 
 CHUNK = 2048  # robots per claimed chunk of motion steps at most: ~0.1 ms of work
 
 
 @njit(cache=True, _nrt=False)
 def claim_motion_steps(r: Robots, p: Params, g: Grid, tick: int, w: Scratch) -> None:
-    """Motion steps (:func:`swarm_ta_env.parallel.motion_steps_range`) of the chunks of robots
+    """Motion steps (:func:`swarm_ta_env.sim.threaded.parallel.motion_steps_range`) of the chunks of robots
     that this thread claims from ``w.claim[0]`` (chunk numbers handed out by
-    :func:`swarm_ta_env.atomics.fetch_add`; the caller zeroes it), until none is left: chunks
+    :func:`swarm_ta_env.sim.threaded.atomics.fetch_add`; the caller zeroes it), until none is left: chunks
     of :data:`CHUNK` robots, or N / 16 (at least 16) when that is smaller, so a small swarm
     is still shared out. A robot's step writes only its own fields, so which thread steps
     which chunk changes no value."""
@@ -78,7 +78,7 @@ def _decide_and_move(pol: tuple, robots: Robots, fires: np.ndarray, rng: np.ndar
                      p: Params, tick: int, out: np.ndarray, w: Scratch, steps: bool) -> None:
     """The policy of tick ``tick`` beside the next tick's motion steps (one task per thread,
     at least two: task 0 decides, then every task claims chunks of motion steps): they touch
-    disjoint fields (see :func:`swarm_ta_env.ticks.register_policy`), and
+    disjoint fields (see :func:`swarm_ta_env.sim.ticks.register_policy`), and
     neither draws from the engine's stream. (The environment comes in its parts, as
     arguments: numba's parallel loops cannot take a nested record.)"""
     w.claim[0] = 0
@@ -90,8 +90,8 @@ def _decide_and_move(pol: tuple, robots: Robots, fires: np.ndarray, rng: np.ndar
 @njit(cache=True, parallel=True, _nrt=True)
 def _positions_and_countdown(r: Robots, g: Grid, p: Params, tick: int, fires: np.ndarray,
                              n_chunks: int) -> None:
-    """The grid's positions in cell order (:func:`swarm_ta_env.grid.copy_positions`) and the
-    clocks' countdowns of tick ``tick`` (:func:`swarm_ta_env.parallel.countdown_range`), in
+    """The grid's positions in cell order (:func:`swarm_ta_env.sim.grid.copy_positions`) and the
+    clocks' countdowns of tick ``tick`` (:func:`swarm_ta_env.sim.threaded.parallel.countdown_range`), in
     chunks: one parallel loop for two independent passes."""
     n = g.items.shape[0]
     for t in prange(n_chunks):
@@ -135,7 +135,7 @@ def _record_and_regrid(robots: Robots, fires: np.ndarray, rng: np.ndarray, grid:
 @njit(cache=True, _nrt=True)
 def run_ticks_par(s: EnvState, p: Params, land: Landscape, t0: int, t1: int, pol: tuple,
                   out: np.ndarray, n_threads: int) -> None:
-    """:func:`swarm_ta_env.ticks.run_ticks` (compiled landscape) with the parallel steps, and
+    """:func:`swarm_ta_env.sim.ticks.run_ticks` (compiled landscape) with the parallel steps, and
     the policy of tick k run beside the motion steps of tick k + 1 (which read nothing the
     policy writes, and write nothing it reads)."""
     n = s.fires.shape[0]

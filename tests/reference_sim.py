@@ -5,11 +5,11 @@ lists: every neighbour question is answered by a brute-force loop over all robot
 each robot's inbox is a ``dict`` ``{sender: (x, Pi, y, rho)}`` (insertion order = order of first
 arrival; a newer message from the same sender replaces the value in place). It is written from
 the SPEC, not from the compiled kernels, and exists so that the fast batched engine
-(:class:`swarm_ta_env.engine.SwarmEngine`) can be checked against it bit for bit.
+(:class:`swarm_ta_env.sim.engine.SwarmEngine`) can be checked against it bit for bit.
 
 To make bit-for-bit agreement possible it follows the tick order and the order of random draws
-fixed in the :mod:`swarm_ta_env.kernels` docstring, draws from the same per-environment engine
-stream (:func:`swarm_ta_env.rng.seed_states`, xoshiro256**) with the same draw functions, and
+fixed in the :mod:`swarm_ta_env.sim.kernels` docstring, draws from the same per-environment engine
+stream (:func:`swarm_ta_env.sim.rng.seed_states`, xoshiro256**) with the same draw functions, and
 adds floats in robot-index order. Units: metres, seconds, radians.
 
 Usage mirrors the engine, for one environment::
@@ -32,9 +32,9 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from swarm_ta_env.config import WorldConfig
-from swarm_ta_env.metrics import CONVERGENCE_FRACTION
-from swarm_ta_env.rng import exponential, normal, seed_states, uniform_open
 from swarm_ta_env.scenarios import GaussianMixture, Landscape, Scenario, make_scenario, mixture_value
+from swarm_ta_env.sim.metrics import CONVERGENCE_FRACTION
+from swarm_ta_env.sim.rng import exponential, normal, seed_states, uniform_open
 
 Message = tuple[float, float, float, float]  # (x, Pi, y, rho)
 

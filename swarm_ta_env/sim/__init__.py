@@ -1,0 +1,1 @@
+"""The dynamics: state arrays, compiled kernels, the engine that drives them."""
