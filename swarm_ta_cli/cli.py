@@ -1,11 +1,12 @@
 """``swarm-ta``: the command-line front end (the top layer: it may import every package below).
 
-Each subcommand is listed once in :data:`COMMANDS`: its one-line summary and the
-``"module:register"`` that defines its options. Parsers are lazy: ``swarm-ta --help`` (and any
+Each subcommand is listed once in :data:`COMMANDS`: its one-line summary and its module,
+``swarm_ta_cli.commands.<name>`` (:mod:`swarm_ta_cli.commands`), whose one hook
+``register(sub) -> ArgumentParser`` adds the parser and sets ``func(args) -> int``; shared
+options come from :mod:`swarm_ta_cli.options`. Parsers are lazy: ``swarm-ta --help`` (and any
 unknown command) lists the summaries without importing a single subcommand module, and
-``swarm-ta NAME ...`` imports only NAME's module, whose ``register(subparsers)`` adds the parser
-and sets ``func(args) -> int``; each handler imports its heavy work (numba kernels, pandas,
-matplotlib, torch) when it runs. Bad input (a ``ValueError`` anywhere) becomes a one-line
+``swarm-ta NAME ...`` imports only NAME's module; each handler imports its heavy work (numba
+kernels, pandas, matplotlib, torch) when it runs. Bad input (a ``ValueError`` anywhere) becomes a one-line
 message and exit status 2, never a traceback.
 """
 
@@ -18,8 +19,9 @@ from typing import NamedTuple
 
 
 class Command(NamedTuple):
-    """One subcommand: ``target`` is ``"module:register"``; ``summary`` its line in ``--help``
-    (the same text its ``register`` passes as ``help=``; tested)."""
+    """One subcommand: ``target`` is ``"module:register"`` (``module:function`` until every
+    command lives in :mod:`swarm_ta_cli.commands`); ``summary`` its line in ``--help`` (the same
+    text its ``register`` passes as ``help=``; tested)."""
 
     target: str
     summary: str
@@ -31,7 +33,7 @@ COMMANDS: dict[str, Command] = {
     "run": Command("agents.cli:register_run",
                    "run K seeded episodes of one algorithm and print mean and 95%% CI per metric"),
     "animate": Command("agents.cli:register_animate", "write an animated GIF or MP4 of one episode"),
-    "bench": Command("benchmarks.cli:register",
+    "bench": Command("swarm_ta_cli.commands.bench:register",
                      "measure simulator throughput (robot-ticks/s) against the targets"),
     "pareto": Command("swarm_ta_env.pareto.cli:register",
                       "Pareto front of local vs global fitness (exact and/or NSGA-II)"),

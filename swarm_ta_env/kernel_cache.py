@@ -39,8 +39,8 @@ _IMPORT = re.compile(rb"^\s*(?:from|import)\s+([A-Za-z_][\w.]*)", re.MULTILINE)
 
 def kernel_sources(roots: list[Path]) -> dict[str, bytes]:
     """The kernel sources under ``roots`` (package folders), by module name: every module with
-    a numba decorator (``@njit``, ``@numba.jit``, ...), and every module under ``roots`` that one of them imports (at any
-    depth, including imports inside functions)."""
+    a numba decorator (``@njit``, ``@numba.jit``, ...), and every module under ``roots`` that
+    one of them imports (at any depth, including imports inside functions)."""
     texts = {}
     for root in roots:
         for path in sorted(root.rglob("*.py")):

@@ -6,9 +6,9 @@ import itertools
 
 import pytest
 
-from benchmarks.cli import format_table
 from benchmarks.throughput import harness as H
 from benchmarks.throughput import scaling as S
+from benchmarks.throughput.table import format_table
 
 MACHINE = {"cores": 2, "processor": "cpu", "numba": "0", "numba_threads": 2,
            "numba_threading_layer": "omp", "numpy": "2", "pettingzoo": "1", "python": "3",

@@ -12,7 +12,7 @@ import re
 import pytest
 
 from benchmarks import throughput as T
-from benchmarks.cli import JSON_KEYS, MEASUREMENT_KEYS, format_table
+from benchmarks.throughput.table import JSON_KEYS, MEASUREMENT_KEYS, format_table
 from swarm_ta_cli.cli import main
 
 

@@ -1,93 +1,26 @@
-"""``swarm-ta bench``: simulator throughput against the issues' targets.
-
-``swarm-ta bench`` prints one table row per measurement (what, B, N, rate and unit, wall
-seconds, target, met?); ``--json`` prints exactly one JSON object instead (``machine``,
-``settings``, ``measurements``: the dicts of :mod:`benchmarks.throughput`) and nothing else on
-stdout; ``--quick`` runs a reduced grid in a few seconds; ``--seconds S`` sets the minimum
-wall time of each timed cell.
-"""
+"""The ``swarm-ta bench`` table and JSON: formatting of :func:`benchmarks.throughput.run_all`'s
+results (machine, settings, measurements)."""
 
 from __future__ import annotations
 
-import argparse
-import json
 import math
-import sys
 from typing import Any
-
-from swarm_ta_env.config import check_range
 
 JSON_KEYS = ("machine", "settings", "measurements")
 MEASUREMENT_KEYS = ("name", "what", "path", "B", "N", "rate", "unit", "wall_s", "cpu_s", "target",
                     "target_kind", "met")
 
 
-def register(subparsers: Any) -> None:
-    """Add the ``bench`` subcommand to the ``swarm-ta`` parser."""
-    p = subparsers.add_parser(
-        "bench", help="measure simulator throughput (robot-ticks/s) against the targets",
-        description="Throughput of the engine (tick-by-tick and fused paths), the bi-objective "
-                    "EE policy, the PettingZoo env, and whole-experiment wall times.")
-    p.add_argument("--json", action="store_true",
-                   help="print one JSON object (machine info and every measurement) and nothing else")
-    p.add_argument("--quick", action="store_true",
-                   help="reduced grid (B in {1, 64}, N in {20, 200}, short cells): a few seconds")
-    p.add_argument("--seconds", type=float, default=None, metavar="S",
-                   help="minimum wall seconds per timed cell (default 1.5; 0.1 with --quick)")
-    p.add_argument("--no-compile", action="store_true",
-                   help="skip the cold-compilation measurement (10-40 s; never run with --quick)")
-    p.set_defaults(func=run_bench)
-
-
-def run_bench(args: argparse.Namespace) -> int:
-    """Run the measurements and print them (table or JSON)."""
-    from benchmarks.throughput import run_all
-
-    if args.seconds is not None:
-        check_range("--seconds", args.seconds, 0, 600)
-    compile_cold = False if (args.no_compile or args.quick) else None
-    bar = _ProgressBar()
-    try:
-        results = run_all(quick=args.quick, seconds=args.seconds, compile_cold=compile_cold,
-                          progress=bar.step)
-    finally:
-        bar.close()
-    if args.json:
-        print(json.dumps(_json_safe(results), allow_nan=False))
-    else:
-        print(format_table(results))
-    return 0
-
-
-class _ProgressBar:
-    """A tqdm bar on stderr (silent when stderr is not a terminal)."""
-
-    def __init__(self) -> None:
-        from tqdm import tqdm
-
-        self._bar = tqdm(desc="bench", unit="cell", file=sys.stderr, disable=None, leave=False)
-        self._started = False
-
-    def step(self, label: str) -> None:
-        if self._started:
-            self._bar.update(1)
-        self._started = True
-        self._bar.set_postfix_str(label)
-
-    def close(self) -> None:
-        self._bar.close()
-
-
-def _json_safe(value: Any) -> Any:
+def json_safe(value: Any) -> Any:
     """NaN and infinities become None (strict JSON); tuples become lists."""
     if isinstance(value, dict):
-        return {str(k): _json_safe(v) for k, v in value.items()}
+        return {str(k): json_safe(v) for k, v in value.items()}
     if isinstance(value, (list, tuple)):
-        return [_json_safe(v) for v in value]
+        return [json_safe(v) for v in value]
     if isinstance(value, float) and not math.isfinite(value):
         return None
     if hasattr(value, "item") and not isinstance(value, (str, bytes)):  # numpy scalars
-        return _json_safe(value.item())
+        return json_safe(value.item())
     return value
 
 
