@@ -15,8 +15,8 @@ The folder is ``<root>/<hash>``, the root ``$SWARM_TA_NUMBA_CACHE`` or else
 that the user sets to a folder outside that root is left alone (the user has then chosen, and
 owns its staleness). :func:`configure` runs when :mod:`swarm_ta_env` is imported, before
 any kernel is defined; it sets ``NUMBA_CACHE_DIR`` for numba to read when it is imported, or
-``numba.config.CACHE_DIR`` when numba already is. At most :data:`KEEP_FOLDERS` folders are kept
-(the least recently used ones beyond go).
+``numba.config.CACHE_DIR`` when numba already is. At most :data:`KEEP_FOLDERS` folders are kept:
+beyond those, the least recently used go once they have been unused for :data:`PRUNE_AGE_S`.
 """
 
 from __future__ import annotations
@@ -25,11 +25,13 @@ import hashlib
 import os
 import re
 import sys
+import time
 from pathlib import Path
 
 KERNEL_PACKAGES = ("swarm_ta_env", "agents")  # every package whose modules define or feed kernels
 ROOT_VAR = "SWARM_TA_NUMBA_CACHE"  # the folder that holds the hash folders
-KEEP_FOLDERS = 8  # hash folders kept under <cache root>/numba (a few checkouts or branches)
+KEEP_FOLDERS = 8  # hash folders kept under the root (a few checkouts or branches) ...
+PRUNE_AGE_S = 86_400.0  # ... and an older one goes only when unused for a day (never one in use)
 _configured: str | None = None
 
 
@@ -98,8 +100,10 @@ def _prune(root: Path, keep: Path) -> None:
 
     folders = sorted((p for p in root.iterdir() if p.is_dir() and p != keep),
                      key=lambda p: p.stat().st_mtime, reverse=True)
+    now = time.time()
     for old in folders[KEEP_FOLDERS - 1:]:
-        shutil.rmtree(old, ignore_errors=True)
+        if now - old.stat().st_mtime > PRUNE_AGE_S:
+            shutil.rmtree(old, ignore_errors=True)
 
 
 def configure() -> str:
