@@ -9,10 +9,13 @@ genomes (so only scalars reach the results table), and the parsing of definition
   ``conv_f95`` is SPEC section 5's ``convergence_time``); ``conv_smooth95`` (Q = F averaged
   over a trailing 1 s window); ``conv_final95`` (Q = F, Q_ref = the mean of F over the last
   10 s instead of its peak); ``conv_l95`` / ``conv_g95`` (Q = L or G alone).
-- ``groups`` (from every genome x_n(t)): a population "has two groups" when its sorted genomes
-  have a gap of at least GROUP_GAP = 0.2 (genome units) between two consecutive values with
-  at least GROUP_MIN = 2 robots (10% of 20) on each side. Columns: ``two_groups_final``
-  (1/0 on the final genomes), ``largest_gap_final``, ``split_time_frac`` (fraction of the
+- ``groups`` (from every genome x_n(t)): "two groups" is the project's one definition,
+  :func:`swarm_ta_env.sim.metrics.two_groups` (the best two-group split explains >= 80% of the
+  genome variance, the smaller group holds >= 10% of the robots, the means are >= 0.2 apart,
+  each group's std is <= 0.1).
+  Columns: ``two_groups_final`` (1/0 on the final genomes), ``largest_gap_final`` (the largest
+  gap between consecutive sorted genomes with at least GROUP_MIN = 2 robots on each side, a
+  description of the spread), ``split_time_frac`` (fraction of the
   1 s samples of the episode's second half with two groups), ``collapsed`` (1 when the run
   had two groups at some 1 s sample from t = COLLAPSE_FROM_S = 5 s on and ends without), and
   the group tenure: each robot is labelled low / high by the boundary b between f's two
@@ -35,7 +38,8 @@ from typing import Any
 
 import numpy as np
 
-GROUP_GAP = 0.2
+from swarm_ta_env.sim.metrics import two_groups
+
 GROUP_MIN = 2
 TENURE_BAND = 0.1
 MIN_DWELL_S = 1.0
@@ -55,11 +59,6 @@ def largest_gap(genomes: np.ndarray, min_size: int = GROUP_MIN) -> np.ndarray:
         return np.zeros(x.shape[:-1])
     gaps = np.diff(x, axis=-1)[..., min_size - 1:n - min_size]
     return gaps.max(axis=-1)
-
-
-def two_groups(genomes: np.ndarray, gap: float = GROUP_GAP, min_size: int = GROUP_MIN) -> np.ndarray:
-    """True where the genomes (last axis = robots) form two groups (see the module docstring)."""
-    return largest_gap(genomes, min_size) >= gap
 
 
 def group_boundary(f: Callable[[np.ndarray], np.ndarray]) -> float:

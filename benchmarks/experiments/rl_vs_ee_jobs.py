@@ -256,6 +256,7 @@ def eval_job(
     from benchmarks.experiments import rl_vs_ee_marl_report as R
     from swarm_ta_env.config import WorldConfig
     from swarm_ta_env.pareto.unilateral import f_peaks
+    from swarm_ta_env.sim.metrics import two_groups
 
     with thread_limit(1):
         res = run_episodes(
@@ -268,6 +269,7 @@ def eval_job(
             record_genomes=True,
         )
     final = res.genomes[:, -1, :]
+    split = two_groups(final)
     peaks = f_peaks(scenario)[:2]  # f's two highest peaks (genome units)
     extra = {k: (info or {}).get(k) for k in ("trainer", "algo", "code", "reward", "share", "symmetry")}
     rows = []
@@ -279,7 +281,7 @@ def eval_job(
             "scenario": scenario,
             "w": w,
             "seed": seed,
-            "two_groups": float(R.two_groups(final[i])),
+            "two_groups": float(split[i]),
             **extra,
             **{m: float(res.metrics[m][i]) for m in R.METRICS if m in res.metrics},
         }

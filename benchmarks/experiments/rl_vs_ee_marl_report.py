@@ -1,11 +1,11 @@
 """Tables, figures and the markdown section of ``rl_vs_ee`` v2 (:mod:`.rl_vs_ee_marl`).
 
-Splitting: a run ends in **two groups** when its final genomes, sorted and cut at their largest
-gap, form two tight clusters: the gap is at least :data:`GROUP_GAP` (0.2 genome units, the
-width of every bump of the paper's f and g), each side has at least :data:`MIN_GROUP` robots
-(10% of 20) and a std of at most :data:`GROUP_STD` (half a bump width). Genomes spread at
-random (20 uniform draws) are not two groups. The **consensus bound** of a cell is
-max_x N ((1 - w) f(x) + w g(x)): the best total of a swarm whose robots all share one genome.
+Splitting: a run ends in **two groups** by the project's one definition,
+:func:`swarm_ta_env.sim.metrics.two_groups` (the final genomes' best two-group split explains
+>= 80% of their variance, the smaller group holds >= 10% of the robots, the group means are
+>= 0.2 apart, each group's std is <= 0.1). Genomes spread at random are not two groups.
+The **consensus bound** of a cell is max_x N ((1 - w) f(x) + w g(x)): the best total of a
+swarm whose robots all share one genome.
 A swarm that converges to one genome is held at or below it once converged (a peak above it
 can only come from the transient while the initial genomes are still spread), while F*(w)
 (exact Pareto front) may need two groups.
@@ -22,28 +22,12 @@ from typing import Any
 import numpy as np
 
 from agents.loop import ci_columns
+from swarm_ta_env.sim.metrics import TWO_GROUPS_DEFINITION
 
 METRICS = ("peak_total", "mean_total", "optimality_gap", "final_genome_std")
 SUMMARY_METRICS = (*METRICS, "two_groups", "near_peak_1", "near_peak_2")
-GROUP_GAP = 0.2
-MIN_GROUP = 2
-GROUP_STD = 0.1
 EE_LABELS = {"individual_random_walk": "individual random walk", "baseline_ee": "baseline EE",
              "affinity_ee": "EE with affinity bias", "biobjective_ee": "bi-objective EE"}
-
-
-def two_groups(genomes: np.ndarray, gap: float = GROUP_GAP, min_group: int = MIN_GROUP,
-               max_std: float = GROUP_STD) -> bool:
-    """True if the genomes cut at their largest gap (>= ``gap``, >= ``min_group`` robots each
-    side) form two clusters of std <= ``max_std`` each (genome units)."""
-    g = np.sort(np.asarray(genomes, dtype=np.float64))
-    if g.size < 2 * min_group:
-        return False
-    d = np.diff(g)[min_group - 1: g.size - min_group]
-    if not d.size or d.max() < gap:
-        return False
-    cut = min_group + int(np.argmax(d))
-    return bool(g[:cut].std() <= max_std and g[cut:].std() <= max_std)
 
 
 def consensus_bound(scenario: str, w: float, n_robots: int = 20) -> float:
@@ -153,8 +137,8 @@ def markdown(summary: list[dict[str, Any]], training: dict[str, dict[str, Any]],
              "rise. Regime (a): trained on the cell; (b): trained on random landscapes only, never on a "
              "paper cell. Action: the mean, or sampled from the policy's Gaussian (CMA-ES: deterministic). "
              "Near peak k of f: share of robots within 0.1 of f's k-th highest peak at the end. "
-             f"Two groups (fraction of runs): the final genomes cut at their largest gap (>= {GROUP_GAP:g}) "
-             f"form two clusters of >= {MIN_GROUP} robots and std <= {GROUP_STD:g} each. Consensus bound: "
+             f"Two groups (fraction of runs), the project's one definition: {TWO_GROUPS_DEFINITION}. "
+             "Consensus bound: "
              "the best total with one shared genome. Mean total fitness is a time average over the "
              "episode; peak total F(t*) its maximum; optimality gap = F*(w) - peak total.", ""]
     grid_cells = {tuple(c) for key in ("grid_cells", "control_cells") for c in cfg.get(key, ())}

@@ -53,39 +53,58 @@ def episode_metrics(metrics: np.ndarray, series_f: np.ndarray, genomes: np.ndarr
     }
 
 
-# a swarm "splits into two groups" when its best two-group split explains >= 80% of the
-# genome variance (a uniform spread explains 75%, a normal one 64%: neither counts), the
-# smaller group holds >= 10% of the robots and the group means are >= 0.1 apart (genome units)
+# THE definition of "two groups", used by every table and figure (ablations, scaling, rl-vs-ee):
+# a swarm's genomes form two groups when their best two-group split explains >= 80% of the
+# genome variance (a uniform spread explains 75%, a normal one 64%), the smaller group holds
+# >= 10% of the robots (2 of 20), the group means are >= 0.2 apart (genome units: the width of
+# every bump of the paper's f and g, so two groups on one bump are one group) and each group's
+# std is <= 0.1 (half a bump: tight clusters, so that 20 uniform genomes, whose best split
+# explains >= 80% in about a quarter of draws, count in under 1%)
 TWO_GROUPS_EXPLAINED = 0.8
 TWO_GROUPS_MIN_SHARE = 0.1
-TWO_GROUPS_MIN_SEPARATION = 0.1
+TWO_GROUPS_MIN_SEPARATION = 0.2
+TWO_GROUPS_MAX_STD = 0.1
+TWO_GROUPS_DEFINITION = (
+    f"the genomes' best two-group split explains >= {TWO_GROUPS_EXPLAINED:.0%} of their variance, the "
+    f"smaller group holds >= {TWO_GROUPS_MIN_SHARE:.0%} of the robots, the group means are >= "
+    f"{TWO_GROUPS_MIN_SEPARATION:g} apart and each group's std is <= {TWO_GROUPS_MAX_STD:g}")
 
 
 def two_groups(genomes: np.ndarray, explained: float = TWO_GROUPS_EXPLAINED,
                min_share: float = TWO_GROUPS_MIN_SHARE,
-               min_separation: float = TWO_GROUPS_MIN_SEPARATION) -> np.ndarray:
-    """bool[B]: whether each row of ``genomes`` (float[B, N], N >= 2) splits into two groups.
+               min_separation: float = TWO_GROUPS_MIN_SEPARATION,
+               max_std: float = TWO_GROUPS_MAX_STD) -> np.ndarray:
+    """bool[...]: whether the genomes (float[..., N], last axis = robots) split into two groups
+    (:data:`TWO_GROUPS_DEFINITION`); a 1-D row gives a 0-d array (use ``bool(...)``).
 
     The best split of the sorted genomes into a low and a high group (the 1-D 2-means optimum,
     found exactly from prefix sums in O(N log N)) maximises the between-group variance
     s (1 - s) (m_hi - m_lo)^2 (s = share of the low group); a row counts when that over the
-    total variance is >= ``explained``, min(s, 1 - s) >= ``min_share`` and
-    m_hi - m_lo >= ``min_separation``.
+    total variance is >= ``explained``, min(s, 1 - s) >= ``min_share``,
+    m_hi - m_lo >= ``min_separation`` and both groups' std <= ``max_std`` (genome units).
     """
-    x = np.sort(np.atleast_2d(np.asarray(genomes, dtype=np.float64)), axis=1)
+    arr = np.asarray(genomes, dtype=np.float64)
+    lead = arr.shape[:-1]
+    x = np.sort(arr.reshape(-1, arr.shape[-1]), axis=1)
     n = x.shape[1]
     if n < 2:
-        return np.zeros(x.shape[0], dtype=np.bool_)
+        return np.zeros(lead, dtype=np.bool_)
     k = np.arange(1, n)                          # robots in the low group
     prefix = np.cumsum(x, axis=1)[:, :-1]
+    prefix2 = np.cumsum(x * x, axis=1)[:, :-1]
     m_lo = prefix / k
     m_hi = (x.sum(axis=1, keepdims=True) - prefix) / (n - k)
     share = k / n
     between = share * (1 - share) * (m_hi - m_lo) ** 2
     best = np.argmax(between, axis=1)
     rows = np.arange(x.shape[0])
+    kb, lo, hi = k[best], m_lo[rows, best], m_hi[rows, best]
+    var_lo = prefix2[rows, best] / kb - lo * lo
+    var_hi = ((x * x).sum(axis=1) - prefix2[rows, best]) / (n - kb) - hi * hi
     var = x.var(axis=1)
     ratio = np.divide(between[rows, best], var, out=np.zeros_like(var), where=var > 0)
     s = share[best]
-    return ((ratio >= explained) & (np.minimum(s, 1 - s) >= min_share)
-            & (m_hi[rows, best] - m_lo[rows, best] >= min_separation))
+    tight = np.maximum(var_lo, var_hi) <= max_std * max_std + 1e-12
+    split = ((ratio >= explained) & (np.minimum(s, 1 - s) >= min_share - 1e-12)
+             & (hi - lo >= min_separation - 1e-12) & tight)
+    return split.reshape(lead)

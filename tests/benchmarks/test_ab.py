@@ -26,7 +26,7 @@ def test_rename_imports_renames_the_packages_and_nothing_else() -> None:
            "n = len(env.agents.copy())\n")
     out = ab.rename_imports(src, "abc")
     assert out.splitlines() == [
-        "from swarm_ta_env_abc.engine import SwarmEngine",
+        "from swarm_ta_env_abc.sim.engine import SwarmEngine",
         "import swarm_ta_env_abc",
         "from agents_abc.registry import make_policy",
         "from agents_abc import loop",

@@ -13,23 +13,13 @@ from benchmarks.experiments.measures import (
     largest_gap,
     lasting_switches,
     tenure,
-    two_groups,
 )
 from swarm_ta_env.scenarios import make_scenario
 
 DT = 0.1
 
 
-def test_two_groups_needs_a_wide_gap_and_two_robots_a_side():
-    split = np.array([0.3] * 10 + [1.0] * 10)
-    assert two_groups(split)
-    assert not two_groups(np.full(20, 0.3) + np.linspace(0, 0.1, 20))  # one tight group
-    assert not two_groups(np.array([0.3] * 19 + [1.0]))  # a lone robot is not a group
-    assert two_groups(np.array([0.3] * 18 + [1.0] * 2))
-    assert not two_groups(np.array([0.3] * 10 + [0.49] * 10))  # gap 0.19 < 0.2
-    assert two_groups(np.array([0.3] * 10 + [0.5] * 10))  # gap 0.2
-    # a uniform spread of 20 genomes has no 0.2 gap
-    assert not two_groups(np.linspace(0, 1, 20))
+def test_largest_gap_leaves_two_robots_a_side():
     np.testing.assert_allclose(largest_gap(np.array([[0.0, 0.1, 0.8, 0.9], [0.5, 0.5, 0.5, 0.5]])),
                                [0.7, 0.0])
 

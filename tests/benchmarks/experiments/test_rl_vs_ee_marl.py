@@ -5,7 +5,6 @@ from __future__ import annotations
 
 from pathlib import Path
 
-import numpy as np
 import pytest
 
 pytest.importorskip("torchrl")
@@ -15,19 +14,6 @@ from benchmarks.experiments import rl_vs_ee_marl as B
 from benchmarks.experiments import rl_vs_ee_marl_report as R
 
 pytestmark = pytest.mark.usefixtures("one_numba_thread")
-
-
-def test_two_groups() -> None:
-    assert R.two_groups(np.r_[np.full(10, 0.3), np.full(10, 1.0)])
-    assert R.two_groups(np.r_[np.full(2, 0.3), np.full(18, 0.9)])  # the smallest group allowed
-    assert not R.two_groups(np.r_[0.1, np.full(19, 0.9)])  # one outlier is not a group
-    assert not R.two_groups(np.linspace(0.3, 0.9, 20))  # spread but no gap (steps of 0.03)
-    assert not R.two_groups(np.r_[0.0, 0.2, 0.25, 0.6, np.full(16, 0.9)])  # a gap, a loose side
-    # 20 uniform genomes (individual random walk's end state) are spread, not two groups:
-    # over 200 draws at most a few percent pass (the clusters must have std <= 0.1)
-    rng = np.random.default_rng(0)
-    assert np.mean([R.two_groups(rng.uniform(0, 1, 20)) for _ in range(200)]) < 0.05
-    assert not R.two_groups(np.full(20, 0.5))
 
 
 def test_consensus_bound() -> None:
