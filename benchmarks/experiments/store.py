@@ -42,6 +42,7 @@ import pyarrow as pa
 import pyarrow.parquet as pq
 
 from benchmarks.experiments.definitions import ExperimentDefinition, from_dict
+from swarm_ta_env.files import atomic_path, stale_temporaries, write_bytes_atomic
 
 SORT_KEYS = ["cell_index", "seed"]
 DEFINITION_FILE = "definition.json"
@@ -131,21 +132,11 @@ def check_part(part: Path, recorded: str | None, seeds: int) -> str | None:
     return None
 
 
-def _atomic_write_bytes(path: Path, data: bytes) -> None:
-    tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
-    with open(tmp, "wb") as fh:
-        fh.write(data)
-        fh.flush()
-        os.fsync(fh.fileno())
-    os.replace(tmp, path)
-
-
 def _atomic_write_parquet(path: Path, df: pd.DataFrame) -> str:
     """Write ``df`` to ``path`` atomically; returns the file's SHA-256."""
-    tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
-    pq.write_table(pa.Table.from_pandas(df, preserve_index=False), tmp)
-    digest = sha256_of(tmp)
-    os.replace(tmp, path)
+    with atomic_path(path) as tmp:
+        pq.write_table(pa.Table.from_pandas(df, preserve_index=False), tmp)
+        digest = sha256_of(tmp)
     return digest
 
 
@@ -196,11 +187,11 @@ class ResultsStore:
             raise
         if not (self.path / DEFINITION_FILE).exists():
             record = {"hash": self.hash, "definition": self.definition.to_dict()}
-            _atomic_write_bytes(self.path / DEFINITION_FILE, json.dumps(record, indent=1).encode())
+            write_bytes_atomic(self.path / DEFINITION_FILE, json.dumps(record, indent=1).encode())
         (self.path / "parts").mkdir(exist_ok=True)
-        for stale in [*self.path.glob("parts/.*.tmp"), *self.path.glob("genomes/.*.tmp"),
-                      *self.path.glob(".*.tmp")]:
-            stale.unlink(missing_ok=True)
+        for folder in (self.path / "parts", self.path / "genomes", self.path):
+            for stale in stale_temporaries(folder):
+                stale.unlink(missing_ok=True)
         self.damaged = self._heal()
 
     def _heal(self) -> list[Damage]:
@@ -259,10 +250,8 @@ class ResultsStore:
             (self.path / "genomes").mkdir(exist_ok=True)
         for index, arrays in sorted(genomes.items()):
             target = self.path / "genomes" / f"cell-{index:05d}.npz"
-            tmp = target.with_name(f".{target.name}.{os.getpid()}.tmp")
-            with open(tmp, "wb") as fh:
+            with atomic_path(target) as tmp, open(tmp, "wb") as fh:
                 np.savez_compressed(fh, **arrays)
-            os.replace(tmp, target)
         cells = rows["cell_index"]
         part = self.path / "parts" / f"part-{int(cells.min()):05d}-{int(cells.max()):05d}.parquet"
         if part.exists():
@@ -283,7 +272,7 @@ class ResultsStore:
                     "results_checksum": self.results_checksum if complete else None,
                     "last_session_s": round(elapsed_s, 3), "last_session_task_s": round(compute_s, 3),
                     "updated": time.strftime("%Y-%m-%dT%H:%M:%S")}
-        _atomic_write_bytes(self.path / MANIFEST_FILE, json.dumps(manifest, indent=1).encode())
+        write_bytes_atomic(self.path / MANIFEST_FILE, json.dumps(manifest, indent=1).encode())
 
     def finalize(self) -> pd.DataFrame:
         """Write results.parquet (all rows, canonical order) and return the table."""

@@ -15,7 +15,6 @@ from __future__ import annotations
 import hashlib
 import json
 import os
-import tempfile
 import zipfile
 from collections.abc import Callable, Mapping
 from pathlib import Path
@@ -23,6 +22,7 @@ from typing import Any
 
 import numpy as np
 
+from swarm_ta_env.files import atomic_path
 from swarm_ta_env.pareto.front import ErrorBound, ParetoFront
 from swarm_ta_env.scenarios import Scenario
 
@@ -59,17 +59,8 @@ def save_front(path: Path, front: ParetoFront, key: str = "") -> None:
         "meta": np.array(front.meta_json()), "key": np.array(key)}
     if front.genomes is not None:
         arrays["genomes"] = front.genomes
-    fd, tmp = tempfile.mkstemp(prefix=path.name + ".", suffix=".tmp", dir=path.parent)
-    try:
-        with os.fdopen(fd, "wb") as fh:
-            np.savez(fh, **arrays)
-            fh.flush()
-            os.fsync(fh.fileno())
-        os.chmod(tmp, 0o644)  # mkstemp makes 0600; the cache may be shared by several users' tools
-        os.replace(tmp, path)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
+    with atomic_path(path) as tmp, open(tmp, "wb") as fh:  # mode 0644: a cache shared by users
+        np.savez(fh, **arrays)
 
 
 def load_front(path: Path, key: str = "") -> ParetoFront | None:
