@@ -21,18 +21,16 @@ from benchmarks.experiments.ablations import (
     BI,
     CONVERGENCE_DEFS,
     IRW,
-    Verdict,
-    convergence_numbers,
-    frac_text,
-    mean_half,
-    pm,
-)
-from benchmarks.experiments.ablations_more import (
     SMALL_W,
+    Verdict,
     all_verdicts,
     churn_finding,
     churn_numbers,
+    convergence_numbers,
+    frac_text,
     initial_numbers,
+    mean_half,
+    pm,
 )
 from benchmarks.experiments.report_blocks import Block
 from benchmarks.experiments.tables import TABLE1_METRICS, algorithm_order, label, table1
@@ -203,7 +201,7 @@ def _tables(results: dict[str, Any]) -> dict[str, tuple[list[str], list[list[Any
         t["initial"] = (["arm", "w", *[f"{label(a)} mean total" for a in algs],
                          "random walk - best copying EE", "random walk final xbar"], rows)
     if "abl_noise" in results:
-        from benchmarks.experiments.ablations_more import noise_numbers, paper_ranking
+        from benchmarks.experiments.ablations import noise_numbers, paper_ranking
 
         n = noise_numbers(results["abl_noise"].df)
         algs = algorithm_order(results["abl_noise"].df["algorithm"].unique())

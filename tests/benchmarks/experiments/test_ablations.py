@@ -18,12 +18,14 @@ from benchmarks.experiments.ablations import (
     REFUTED,
     above,
     affinity_verdict,
+    churn_verdict,
     convergence_verdict,
+    initial_verdict,
     messages_verdict,
     mutation_verdict,
+    noise_verdict,
     wilson,
 )
-from benchmarks.experiments.ablations_more import churn_verdict, initial_verdict, noise_verdict
 from benchmarks.experiments.definitions import load_definition
 from benchmarks.experiments.runner import run_in_memory
 
