@@ -7,7 +7,8 @@ options come from :mod:`swarm_ta_cli.options`. Parsers are lazy: ``swarm-ta --he
 unknown command) lists the summaries without importing a single subcommand module, and
 ``swarm-ta NAME ...`` imports only NAME's module; each handler imports its heavy work (numba
 kernels, pandas, matplotlib, torch) when it runs. Bad input (a ``ValueError`` anywhere) becomes a one-line
-message and exit status 2, never a traceback.
+message and exit status 2, never a traceback. An old command name (:data:`ALIASES`) still runs its
+command for one release, with a note on stderr; ``--help`` lists only the current names.
 """
 
 from __future__ import annotations
@@ -19,43 +20,41 @@ from typing import NamedTuple
 
 
 class Command(NamedTuple):
-    """One subcommand: ``target`` is ``"module:register"`` (``module:function`` until every
-    command lives in :mod:`swarm_ta_cli.commands`); ``summary`` its line in ``--help`` (the same
-    text its ``register`` passes as ``help=``; tested)."""
+    """One subcommand: ``target`` is ``"swarm_ta_cli.commands.<module>:register"``; ``summary``
+    its line in ``--help`` (the same text its ``register`` passes as ``help=``; tested)."""
 
     target: str
     summary: str
 
 
+def _command(module: str, summary: str) -> Command:
+    return Command(f"swarm_ta_cli.commands.{module}:register", summary)
+
+
 COMMANDS: dict[str, Command] = {
-    "demo": Command("swarm_ta_cli.demo:register",
-                    "run one episode of each paper algorithm and print its metrics"),
-    "run": Command("agents.cli:register_run",
-                   "run K seeded episodes of one algorithm and print mean and 95%% CI per metric"),
-    "animate": Command("agents.cli:register_animate", "write an animated GIF or MP4 of one episode"),
-    "bench": Command("swarm_ta_cli.commands.bench:register",
-                     "measure simulator throughput (robot-ticks/s) against the targets"),
-    "pareto": Command("swarm_ta_env.pareto.cli:register",
-                      "Pareto front of local vs global fitness (exact and/or NSGA-II)"),
-    "deviation": Command("swarm_ta_env.pareto.cli:register_deviation",
-                         "one robot leaving the consensus: team gain and each reward's payment (analytic)"),
-    "experiment": Command("benchmarks.experiments.cli:register_experiment",
-                          "run one experiment (resumable) and draw its figures"),
-    "reproduce": Command("benchmarks.experiments.cli:register_reproduce",
-                         "run the seven experiments of the paper and the ablations; write the report"),
-    "report": Command("benchmarks.experiments.cli:register_report",
-                      "write report.md and report.html of a results folder"),
-    "train": Command("agents.learned.cli:register_train", "train a learned (SB3) swarm policy"),
-    "train-marl": Command("agents.learned.marl.cli:add_parser",
-                          "train a MAPPO / IPPO swarm policy (TorchRL)"),
-    "train-cmaes": Command("agents.learned.neuroevo.cli:add_parser",
-                           "evolve a shared MLP swarm policy by CMA-ES on team fitness (neuroevolution)"),
-    "rl-vs-ee": Command("benchmarks.experiments.rl_vs_ee_marl:add_parser",
-                        "learned policies (MAPPO, IPPO with individual / team / difference rewards and "
-                        "symmetry breakers, CMA-ES) vs the four EE algorithms"),
-    "benchmark": Command("benchmarks.leaderboard.cli:add_parser",
-                         "score policies on the task suite (normalised by F*) and write a leaderboard"),
+    "demo": _command("demo", "run one episode of each paper algorithm and print its metrics"),
+    "run": _command("run", "run K seeded episodes of one algorithm and print mean and 95%% CI per metric"),
+    "animate": _command("animate", "write an animated GIF or MP4 of one episode"),
+    "bench": _command("bench", "measure simulator throughput (robot-ticks/s) against the targets"),
+    "pareto": _command("pareto", "Pareto front of local vs global fitness (exact and/or NSGA-II)"),
+    "deviation": _command("deviation",
+                          "one robot leaving the consensus: team gain and each reward's payment (analytic)"),
+    "experiment": _command("experiment", "run one experiment (resumable) and draw its figures"),
+    "reproduce": _command("reproduce",
+                          "run the seven experiments of the paper and the ablations; write the report"),
+    "report": _command("report", "write report.md and report.html of a results folder"),
+    "train": _command("train", "train a learned (SB3) swarm policy"),
+    "train-marl": _command("train_marl", "train a MAPPO / IPPO swarm policy (TorchRL)"),
+    "train-cmaes": _command("train_cmaes",
+                            "evolve a shared MLP swarm policy by CMA-ES on team fitness (neuroevolution)"),
+    "rl-vs-ee": _command("rl_vs_ee",
+                         "learned policies (MAPPO, IPPO with individual / team / difference rewards and "
+                         "symmetry breakers, CMA-ES) vs the four EE algorithms"),
+    "leaderboard": _command("leaderboard",
+                            "score policies on the task suite (normalised by F*) and write a leaderboard"),
 }
+# old name -> command, each kept for one release (not listed by --help; using one prints a note)
+ALIASES: dict[str, str] = {"benchmark": "leaderboard"}
 
 
 def build_parser(only: str | None = None) -> argparse.ArgumentParser:
@@ -92,12 +91,24 @@ def _unavailable(exc: ModuleNotFoundError) -> int:
     return 2
 
 
+def parse(argv: list[str]) -> tuple[argparse.ArgumentParser, argparse.Namespace]:
+    """The parser and the parsed ``argv`` (an old name of :data:`ALIASES` is replaced by its
+    command, with a one-line note on stderr); argparse exits on malformed options."""
+    argv = list(argv)
+    i = next((k for k, a in enumerate(argv) if not a.startswith("-")), None)
+    first = None if i is None else argv[i]
+    if i is not None and first in ALIASES:
+        old, first = first, ALIASES[first]
+        argv[i] = first
+        print(f"note: `swarm-ta {old}` is now `swarm-ta {first}`; the old name goes in the next release",
+              file=sys.stderr)
+    parser = build_parser(first if first in COMMANDS else None)
+    return parser, parser.parse_args(argv)
+
+
 def main(argv: list[str] | None = None) -> int:
     """Entry point of the ``swarm-ta`` console script."""
-    argv = sys.argv[1:] if argv is None else list(argv)
-    first = next((a for a in argv if not a.startswith("-")), None)
-    parser = build_parser(first if first in COMMANDS else None)
-    args = parser.parse_args(argv)
+    parser, args = parse(sys.argv[1:] if argv is None else argv)
     if not getattr(args, "func", None):
         parser.print_help()
         return 0

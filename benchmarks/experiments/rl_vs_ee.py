@@ -1,7 +1,7 @@
-"""Benchmark ``rl_vs_ee``: PPO against the paper's four EE algorithms, in two regimes.
-
-    python -m benchmarks.experiments.rl_vs_ee --out DIR        (about 10-20 min on 2 cores)
-    python -m benchmarks.experiments.rl_vs_ee --out DIR --quick  (a smoke run of a few minutes)
+"""The first ``rl_vs_ee`` (SB3 PPO against the paper's four EE algorithms, in two regimes), kept as
+a library: :func:`run_rl_vs_ee` (about 10-20 min on 2 cores; ``QUICK``: a few minutes), and
+:class:`BenchmarkConfig` / :func:`ensure_model`, which :mod:`.rl_vs_ee_jobs` uses to train the
+``sb3_ppo`` variant of ``swarm-ta rl-vs-ee`` (:mod:`.rl_vs_ee_marl`).
 
 Regimes (every number in the outputs says which one it comes from):
 
@@ -20,12 +20,11 @@ same seeds for every algorithm), metrics peak total F(t*), mean total fitness pe
 the optimality gap F*(w) - F(t*) (:func:`swarm_ta_env.pareto.optimality_gap`), each with a
 95% t confidence interval. Writes DIR/rl_vs_ee.md (a section the report can include),
 DIR/rl_vs_ee.png, DIR/rl_vs_ee_runs.csv (one row per run), DIR/rl_vs_ee_summary.csv and the
-models under DIR/models/ (reused by later runs unless ``--retrain``).
+models under DIR/models/ (reused by later runs unless ``retrain``).
 """
 
 from __future__ import annotations
 
-import argparse
 import json
 import sys
 import time
@@ -35,7 +34,6 @@ from typing import Any
 
 import numpy as np
 
-from agents.command import run_standalone
 from agents.loop import ci_columns, run_episodes
 from agents.registry import PAPER_ALGORITHMS
 from swarm_ta_env.config import WorldConfig, check_range
@@ -263,44 +261,3 @@ def write_outputs(out: Path, rows: list[dict[str, Any]], summary: list[dict[str,
     paths["training"].write_text(json.dumps({"training": training, "adapter": adapter}, indent=2,
                                             default=str))
     return {k: str(v) for k, v in paths.items()}
-
-
-def _add_arguments(p: argparse.ArgumentParser) -> None:
-    p.add_argument("--out", required=True, metavar="DIR", help="output folder")
-    p.add_argument("--quick", action="store_true",
-                   help="small smoke-run sizes (5 seeds, 20 s, short training)")
-    p.add_argument("--seeds", type=int, default=None, help="test seeds per cell (default 20)")
-    p.add_argument("--timesteps-fixed", type=int, default=None, help="PPO timesteps per regime-(a) model")
-    p.add_argument("--timesteps-random", type=int, default=None, help="PPO timesteps of the regime-(b) model")
-    p.add_argument("--n-envs", type=int, default=None, help="training environments (x 20 robot slots)")
-    p.add_argument("--retrain", action="store_true", help="train even where a matching model exists")
-    p.add_argument("--no-progress", action="store_true")
-
-
-def register(sub: argparse._SubParsersAction) -> None:
-    """``swarm-ta rl-vs-ee``: the same options as ``python -m benchmarks.experiments.rl_vs_ee``."""
-    p = sub.add_parser("rl-vs-ee", help="benchmark PPO against the four EE algorithms (two regimes); "
-                                         "write into DIR/rl_vs_ee so that `swarm-ta report DIR` includes it")
-    _add_arguments(p)
-    p.set_defaults(func=_run)
-
-
-def main(argv: list[str] | None = None) -> int:
-    """``python -m benchmarks.experiments.rl_vs_ee --out DIR [--quick] [--retrain] ...``"""
-    return run_standalone("python -m benchmarks.experiments.rl_vs_ee", __doc__, _add_arguments, _run, argv)
-
-
-def _run(args: argparse.Namespace) -> int:
-    base = QUICK if args.quick else BenchmarkConfig()
-    changes = {k: v for k, v in (("seeds", args.seeds), ("timesteps_fixed", args.timesteps_fixed),
-                                 ("timesteps_random", args.timesteps_random), ("n_envs", args.n_envs))
-               if v is not None}
-    cfg = BenchmarkConfig(**{**base.__dict__, **changes})
-    result = run_rl_vs_ee(args.out, cfg, retrain=args.retrain, progress=not args.no_progress)
-    print(Path(result["paths"]["markdown"]).read_text())
-    print(f"wrote {', '.join(result['paths'].values())} in {result['wall_s']:.0f} s", file=sys.stderr)
-    return 0
-
-
-if __name__ == "__main__":
-    sys.exit(main())

@@ -33,19 +33,14 @@ Outputs in DIR: ``rl_vs_ee.md`` (the section ``swarm-ta report`` includes when D
 
 from __future__ import annotations
 
-import argparse
-import sys
 import time
 from collections.abc import Iterator
 from concurrent.futures import ProcessPoolExecutor, as_completed
-from dataclasses import asdict, dataclass, replace
+from dataclasses import asdict, dataclass
 from multiprocessing import get_context
 from pathlib import Path
 from typing import Any
 
-import numpy as np
-
-from agents.command import run_standalone
 from agents.registry import PAPER_ALGORITHMS
 from benchmarks.experiments import rl_vs_ee_marl_report as R
 from benchmarks.experiments.rl_vs_ee_jobs import Budget, Variant, eval_job, policy_name, train_job
@@ -247,69 +242,3 @@ def run_rl_vs_ee_marl(
     training = {f"{v} / {k}": info for (v, k), (_, info) in trained.items()}
     paths = R.write_outputs(out, rows, training, asdict(cfg), wall, train_wall)
     return {"rows": rows, "training": training, "paths": paths, "wall_s": wall}
-
-
-def add_parser(sub: argparse._SubParsersAction) -> argparse.ArgumentParser:
-    """``swarm-ta rl-vs-ee``: the options of :func:`main`."""
-    p = sub.add_parser(
-        "rl-vs-ee",
-        help="learned policies (MAPPO, IPPO with individual / team / difference "
-        "rewards and symmetry breakers, CMA-ES) vs the four EE algorithms",
-        description=__doc__,
-        formatter_class=argparse.RawDescriptionHelpFormatter,
-    )
-    _add_arguments(p)
-    p.set_defaults(func=_run)
-    return p
-
-
-def _add_arguments(p: argparse.ArgumentParser) -> None:
-    p.add_argument(
-        "--out", required=True, metavar="DIR", help="output folder (RESULTS/rl_vs_ee for the report)"
-    )
-    p.add_argument(
-        "--quick", action="store_true", help="smoke-run sizes: a few variants, tiny budgets (a few minutes)"
-    )
-    p.add_argument("--seeds", type=int, default=None, help="test seeds per cell (default 20)")
-    p.add_argument(
-        "--variants",
-        nargs="+",
-        choices=tuple(VARIANTS),
-        default=None,
-        help="the grid's variants (default: the whole grid)",
-    )
-    p.add_argument("--workers", type=int, default=None, help="processes (default 2)")
-    p.add_argument("--retrain", action="store_true", help="train even where a matching model exists")
-    p.add_argument("--render-only", action="store_true",
-                   help="remake the tables, figures and markdown of a finished DIR from its CSV and JSON")
-    p.add_argument("--no-progress", action="store_true")
-
-
-def _run(args: argparse.Namespace) -> int:
-    if args.render_only:
-        paths = R.rerender(args.out)
-        print(Path(paths["markdown"]).read_text())
-        return 0
-    cfg = QUICK if args.quick else MarlBenchmarkConfig()
-    if args.seeds is not None:
-        cfg = replace(cfg, seeds=args.seeds)
-    if args.variants:
-        cfg = replace(cfg, grid_variants=tuple(args.variants))
-    if args.workers is not None:
-        cfg = replace(cfg, workers=args.workers)
-    result = run_rl_vs_ee_marl(args.out, cfg, retrain=args.retrain, progress=not args.no_progress)
-    print(Path(result["paths"]["markdown"]).read_text())
-    print(f"wrote {', '.join(result['paths'].values())} in {result['wall_s']:.0f} s", file=sys.stderr)
-    return 0
-
-
-def main(argv: list[str] | None = None) -> int:
-    """``python -m benchmarks.experiments.rl_vs_ee_marl --out DIR [--quick] ...``"""
-    return run_standalone(
-        "python -m benchmarks.experiments.rl_vs_ee_marl", __doc__, _add_arguments, _run, argv
-    )
-
-
-if __name__ == "__main__":
-    np.seterr(all="ignore")
-    sys.exit(main())

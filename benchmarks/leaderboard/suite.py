@@ -1,4 +1,4 @@
-"""Versioned task suites of ``swarm-ta benchmark``, as data (``suites/<name>.toml``).
+"""Versioned task suites of ``swarm-ta leaderboard``, as data (``suites/<name>.toml``).
 
 A *task* is one environment (a scenario and a communication range) at one weight w; the
 suite's tasks are every environment at every w of the suite. Every policy runs every task on

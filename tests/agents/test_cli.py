@@ -1,4 +1,5 @@
-"""``swarm-ta run`` / ``swarm-ta animate`` (agents/cli.py) and the trajectory figure (agents/plots.py).
+"""``swarm-ta run`` / ``swarm-ta animate`` (swarm_ta_cli/commands/run.py, animate.py, on
+agents/command.py) and the trajectory figure (agents/plots.py).
 
 Every command is called in-process through the real dispatcher ``swarm_ta_cli.cli.main``; the
 episodes are 1-2 s of simulated time so the whole file runs in seconds.
@@ -14,7 +15,7 @@ import pandas as pd
 import pytest
 from PIL import Image
 
-import agents.cli as cli
+import agents.command as command
 import agents.plots as plots
 from agents.loop import run_episodes
 from agents.plots import plot_genome_trajectories
@@ -194,7 +195,7 @@ def test_sb3_names_reach_the_registry_unchanged(capsys, monkeypatch):
         seen.append(name)
         return make_policy("static")
 
-    monkeypatch.setattr(cli, "make_policy", fake_make_policy)
+    monkeypatch.setattr(command, "make_policy", fake_make_policy)
     rc, out, _ = invoke(capsys, "run", *CELL, "--algorithm", "sb3:models/ppo run.zip", "--seeds", "1",
                         "--json")
     assert rc == 0 and seen == ["sb3:models/ppo run.zip"]
@@ -241,7 +242,7 @@ def test_trajectory_figure_without_optimum_and_bad_shapes(recorded):
 
 def test_run_trajectory_draws_the_first_seed(capsys, tmp_path, monkeypatch, recorded):
     drawn = {}
-    real = plots.plot_genome_trajectories  # agents.cli imports it when --trajectory asks
+    real = plots.plot_genome_trajectories  # agents.command imports it when --trajectory asks
 
     def spy(times_s, genomes, xbar, g_optimum, title, path=None):
         drawn.update(genomes=np.array(genomes), xbar=np.array(xbar), g_optimum=g_optimum, title=title)

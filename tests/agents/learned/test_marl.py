@@ -215,12 +215,12 @@ def test_bad_model_files(tmp_path: Path) -> None:
 
 
 def test_train_marl_cli(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
-    from agents.learned.marl.cli import main
+    from swarm_ta_cli.cli import main
 
     out = tmp_path / "cli.pt"
-    assert main(["--algo", "ippo", "--iterations", "1", "--n-envs", "2", "--rollout-steps", "5",
+    assert main(["train-marl", "--algo", "ippo", "--iterations", "1", "--n-envs", "2", "--rollout-steps", "5",
                  "--duration", "1", "--genome-only", "--out", str(out), "--json", "--no-progress"]) == 0
     assert '"algo": "ippo"' in capsys.readouterr().out
     assert load_torchrl_policy(out).actor.n_actions == 1  # genome only
-    assert main(["--w", "2", "--out", str(out)]) == 2
+    assert main(["train-marl", "--w", "2", "--out", str(out)]) == 2
     assert "--w must be a number in [0, 1]" in capsys.readouterr().err

@@ -14,7 +14,6 @@ pytest.importorskip("torchrl")
 pytest.importorskip("cma")
 
 from agents.base import LoopView
-from agents.learned.neuroevo.cli import main as cli_main
 from agents.learned.neuroevo.model_file import FORMAT, read_model
 from agents.learned.neuroevo.network import GENOME_CLIP, NetworkSettings, genome_update, unpack
 from agents.learned.neuroevo.policy import NeuroevoPolicy, load_cmaes_policy
@@ -247,15 +246,15 @@ def test_train_cmaes_cli(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> 
 
     out = tmp_path / "cli.npz"
     budget = str(int(_generation(WorldConfig(duration_s=1.0), 2)))
-    assert cli_main(["--scenario", "scenario1", "--w", "0", "--code", "random", "--popsize", "2",
-                     "--hidden", "3", "--duration", "1", "--budget", budget, "--out", str(out), "--json",
-                     "--no-progress"]) == 0
+    assert main(["train-cmaes", "--scenario", "scenario1", "--w", "0", "--code", "random", "--popsize", "2",
+                 "--hidden", "3", "--duration", "1", "--budget", budget, "--out", str(out), "--json",
+                 "--no-progress"]) == 0
     summary = json.loads(capsys.readouterr().out)
     assert summary["generations"] == 1 and summary["code"] == "random" and out.is_file()
     assert main(["run", "--algorithm", f"cmaes:{out}", "--scenario", "scenario1", "--w", "0", "--seeds", "2",
                  "--duration", "1", "--json"]) == 0
     assert json.loads(capsys.readouterr().out)
-    assert cli_main(["--w", "2", "--out", str(out)]) == 2
+    assert main(["train-cmaes", "--w", "2", "--out", str(out)]) == 2
     assert "--w must be a number in [0, 1], got 2.0" in capsys.readouterr().err
-    assert cli_main(["--popsize", "1", "--out", str(out)]) == 2
+    assert main(["train-cmaes", "--popsize", "1", "--out", str(out)]) == 2
     assert "--popsize must be an integer in [2, 4096], got 1" in capsys.readouterr().err

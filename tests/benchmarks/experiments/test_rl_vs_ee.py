@@ -1,5 +1,5 @@
-"""The rl_vs_ee benchmark's bookkeeping (benchmarks/experiments/rl_vs_ee.py); the full run is a
-benchmark (python -m benchmarks.experiments.rl_vs_ee --out DIR), not a test."""
+"""The first rl_vs_ee benchmark's bookkeeping (benchmarks/experiments/rl_vs_ee.py, a library now:
+run_rl_vs_ee); the full run is a benchmark, not a test."""
 
 from __future__ import annotations
 
@@ -7,7 +7,7 @@ from pathlib import Path
 
 import pytest
 
-from benchmarks.experiments.rl_vs_ee import PPO_RANDOM, BenchmarkConfig, main, markdown, plot, summarise
+from benchmarks.experiments.rl_vs_ee import PPO_RANDOM, BenchmarkConfig, markdown, plot, summarise
 
 
 def _rows() -> list[dict]:
@@ -40,6 +40,8 @@ def test_markdown_names_the_regime_of_every_row_and_the_figure_is_drawn(tmp_path
     assert plot(summary, tmp_path / "f.png").stat().st_size > 1000
 
 
-def test_cli_rejects_bad_sizes(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
-    assert main(["--out", str(tmp_path), "--seeds", "1"]) == 2
-    assert "seeds must be an integer in [2, inf), got 1" in capsys.readouterr().err
+def test_bad_sizes_are_refused_naming_the_setting() -> None:
+    with pytest.raises(ValueError, match=r"seeds must be an integer in \[2, inf\), got 1"):
+        BenchmarkConfig(seeds=1)
+    with pytest.raises(ValueError, match=r"n_envs must be an integer in \[1, inf\), got 0"):
+        BenchmarkConfig(n_envs=0)

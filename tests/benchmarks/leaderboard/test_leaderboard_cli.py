@@ -1,4 +1,5 @@
-"""``swarm-ta benchmark`` (benchmarks/leaderboard/cli.py, scoring.py, figure.py) on a tiny
+"""``swarm-ta leaderboard`` (swarm_ta_cli/commands/leaderboard.py; benchmarks/leaderboard/run.py,
+scoring.py, figure.py) on a tiny
 two-environment suite (4 tasks, 3 seeds, 2 s episodes): scores recomputed independently from
 ``run_episodes`` and the exact front, outputs, resuming after an interrupt, plug-in rows and
 errors."""
@@ -15,7 +16,7 @@ from scipy import stats
 
 from agents.loop import run_episodes
 from benchmarks.experiments import runner
-from benchmarks.leaderboard.cli import REFERENCE_ALGORITHMS, run_benchmark
+from benchmarks.leaderboard.run import REFERENCE_ALGORITHMS, run_benchmark
 from swarm_ta_cli.cli import main
 from swarm_ta_env.config import WorldConfig
 from swarm_ta_env.pareto import best_total
@@ -56,7 +57,7 @@ def suite_file(tmp_path: Path) -> Path:
 
 def bench(capsys, suite_file: Path, out: Path, *extra: str) -> tuple[int, str, str]:
     try:
-        rc = main(["benchmark", "--suite", str(suite_file), "--out", str(out), "--workers", "1",
+        rc = main(["leaderboard", "--suite", str(suite_file), "--out", str(out), "--workers", "1",
                    "--no-progress", *extra])
     except SystemExit as exc:
         rc = exc.code

@@ -1,4 +1,5 @@
-"""``swarm-ta pareto`` through swarm_ta_cli.cli.main (swarm_ta_env/pareto/cli.py)."""
+"""``swarm-ta pareto`` through swarm_ta_cli.cli.main (swarm_ta_cli/commands/pareto.py,
+swarm_ta_env/pareto/report.py)."""
 
 from __future__ import annotations
 

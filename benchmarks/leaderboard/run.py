@@ -1,12 +1,10 @@
-"""``swarm-ta benchmark``: score policies on a versioned task suite and write a leaderboard.
+"""Scoring policies on a versioned task suite: the runs, the scores and the leaderboard files
+(``swarm-ta leaderboard`` parses its options and calls :func:`run_benchmark`).
 
-    swarm-ta benchmark [--algorithm A ...] --out DIR [--suite NAME|FILE] [--quick] [--seeds K]
-                       [--workers J] [--scheduler ADDRESS] [--cells-per-task C] [--no-progress]
-
-Every policy (the reference rows :data:`REFERENCE_ALGORITHMS`, then each ``--algorithm``: a
+Every policy (the reference rows :data:`REFERENCE_ALGORITHMS`, then each extra algorithm: a
 built-in name, ``sb3:MODEL.zip``, ``package.module:factory`` or an installed
 ``swarm_ta.policies`` name) runs every task of the suite on the same seeds, through the
-resumable experiment store (:mod:`benchmarks.experiments`). Layout of DIR::
+resumable experiment store (:mod:`benchmarks.experiments`). Layout of OUT::
 
     runs/<variant>-<K>seeds/<algorithm>/<comm group>/   one experiment results folder each
     scores.parquet      one row per run: algorithm, task, seed, F*, totals, scores
@@ -14,13 +12,12 @@ resumable experiment store (:mod:`benchmarks.experiments`). Layout of DIR::
     leaderboard.md      the overall table and one table per metric (rows: policies; columns: tasks)
     leaderboard.png / .pdf   heat maps of both scores
 
-Interrupting and rerunning the same command continues where it stopped; rerunning with more
-``--algorithm`` options runs only the new policies. Scoring: :mod:`.scoring`.
+Interrupting and rerunning continues where it stopped; rerunning with more algorithms runs only
+the new policies. Scoring: :mod:`.scoring`.
 """
 
 from __future__ import annotations
 
-import argparse
 import hashlib
 import re
 import sys
@@ -30,54 +27,11 @@ from typing import Any
 import pandas as pd
 
 from agents.registry import PAPER_ALGORITHMS, policy_names
-from benchmarks.leaderboard.suite import DEFAULT_SUITE, Suite, load_suite, shipped_suites
+from benchmarks.leaderboard.suite import DEFAULT_SUITE, Suite, load_suite
 
 REFERENCE_ALGORITHMS = (*PAPER_ALGORITHMS, "random")
 OUTPUT_FILES = ("leaderboard.csv", "leaderboard.md", "leaderboard.png", "leaderboard.pdf",
                 "scores.parquet")
-
-
-def add_parser(subparsers: argparse._SubParsersAction) -> None:
-    """Add ``swarm-ta benchmark``."""
-    p = subparsers.add_parser(
-        "benchmark", help="score policies on the task suite (normalised by F*) and write a leaderboard",
-        description="Run every policy (the four paper algorithms and random, plus each --algorithm) "
-                    "on every task of a versioned suite with the same seeds; write "
-                    "DIR/leaderboard.csv, .md and a figure. Resumable.")
-    p.add_argument("--algorithm", action="append", default=[], metavar="NAME",
-                   help="a policy to score (repeatable): a built-in name, sb3:MODEL.zip, "
-                        "package.module:factory or an installed swarm_ta.policies name; plug-ins "
-                        "and models run code: load only what you trust")
-    p.add_argument("--out", required=True, metavar="DIR", help="results folder (created; resumed if present)")
-    p.add_argument("--suite", default=DEFAULT_SUITE, metavar="NAME|FILE",
-                   help=f"task suite: {', '.join(shipped_suites())} or a TOML file (default {DEFAULT_SUITE})")
-    p.add_argument("--quick", action="store_true",
-                   help="the suite's smoke variant: the same tasks, 5 seeds, 20 s episodes")
-    p.add_argument("--seeds", type=int, metavar="K", help="seeds per task (default: the suite's, 20)")
-    p.add_argument("--workers", type=int, metavar="J",
-                   help="local worker processes (default: every core; 1 = in this process)")
-    p.add_argument("--scheduler", metavar="ADDRESS",
-                   help="run the tasks on this Dask distributed scheduler (e.g. tcp://host:8786); "
-                        "plug-in modules must be importable on its workers")
-    p.add_argument("--cells-per-task", type=int, metavar="C",
-                   help="cells per task (default: about 200 runs, >= 4 tasks per worker)")
-    p.add_argument("--no-progress", action="store_true", help="no progress bar")
-    p.set_defaults(func=main)
-
-
-def main(args: argparse.Namespace) -> int:
-    """Body of ``swarm-ta benchmark``."""
-    if args.workers is not None and (args.workers < 1):
-        raise ValueError(f"--workers must be an integer >= 1, got {args.workers}")
-    suite = load_suite(args.suite)
-    board, paths = run_benchmark(args.algorithm, args.out, suite=suite, quick=args.quick,
-                                 seeds=args.seeds, workers=args.workers, scheduler=args.scheduler,
-                                 cells_per_task=args.cells_per_task, progress=not args.no_progress)
-    from benchmarks.leaderboard.scoring import overall_table
-
-    print(overall_table(board, REFERENCE_ALGORITHMS))
-    print(f"wrote {', '.join(str(p) for p in paths)}")
-    return 0
 
 
 def algorithm_list(extra: list[str] | tuple[str, ...]) -> list[str]:
@@ -103,9 +57,9 @@ def folder_name(algorithm: str) -> str:
 def check_algorithm(algorithm: str) -> None:
     """Build the policy once here, so that a bad name, module, attribute or model is a one-line
     error before anything runs (the workers build their own by name)."""
-    from agents.cli import policy_from_args
+    from agents.command import policy_from_options
 
-    policy_from_args(argparse.Namespace(algorithm=algorithm, sigma_exp=None))
+    policy_from_options(algorithm)
 
 
 def run_benchmark(algorithms: list[str] | tuple[str, ...], out: str | Path, *,

@@ -4,25 +4,29 @@ from __future__ import annotations
 
 import argparse
 
-from swarm_ta_env.config import WorldConfig
-from swarm_ta_env.sim.metrics import METRIC_NAMES
+from swarm_ta_cli import options
+
+SUMMARY = "run one episode of each paper algorithm and print its metrics"
 
 
-def register(sub: argparse._SubParsersAction) -> None:
+def register(sub: argparse._SubParsersAction) -> argparse.ArgumentParser:
     """Add the ``demo`` subcommand."""
-    p = sub.add_parser("demo", help="run one episode of each paper algorithm and print its metrics")
-    p.add_argument("--scenario", default="scenario1", help="scenario name (default scenario1)")
-    p.add_argument("--w", type=float, default=0.5, help="weight of the global objective, in [0, 1]")
-    p.add_argument("--seed", type=int, default=0, help="episode seed (default 0)")
-    p.add_argument("--duration", type=float, default=60.0, help="simulated seconds (default 60)")
-    p.set_defaults(func=_demo)
+    p = sub.add_parser("demo", help=SUMMARY)
+    options.add_scenario(p, "scenario name (default scenario1)")
+    options.add_w(p, help="weight of the global objective, in [0, 1]")
+    options.add_seed(p)
+    options.add_duration(p, 60.0, "simulated seconds (default 60)")
+    p.set_defaults(func=run)
+    return p
 
 
-def _demo(args: argparse.Namespace) -> int:
+def run(args: argparse.Namespace) -> int:
+    """One episode of each paper algorithm on the given cell; a table of its metrics."""
     from agents.loop import run_episodes
     from agents.registry import PAPER_ALGORITHMS
-    from swarm_ta_env.config import check_range
+    from swarm_ta_env.config import WorldConfig, check_range
     from swarm_ta_env.scenarios import make_scenario
+    from swarm_ta_env.sim.metrics import METRIC_NAMES
 
     world = WorldConfig(duration_s=args.duration)
     check_range("w", args.w, 0, 1)

@@ -1,34 +1,34 @@
-"""``swarm-ta train-marl`` / ``python -m agents.learned.marl.cli``: train MAPPO or IPPO.
+"""``swarm-ta train-marl``: train MAPPO or IPPO (TorchRL).
 
-    python -m agents.learned.marl.cli --algo mappo --scenario scenario2 --w 0.5 --out s2.pt
-    python -m agents.learned.marl.cli --algo ippo --landscapes random --genome-only --out any.pt
+    swarm-ta train-marl --algo mappo --scenario scenario2 --w 0.5 --out s2.pt
+    swarm-ta train-marl --algo ippo --landscapes random --genome-only --out any.pt
     swarm-ta train-marl --reward difference --code even --genome-only --out s2_diff.pt
     swarm-ta run --algorithm torchrl:s2.pt --scenario scenario2 --w 0.5    # async evaluation
 
-Writes MODEL.pt (actor, critic, settings, learning curve; see :mod:`.train`) and prints a
-one-line summary (``--json``: one JSON object).
+Writes MODEL.pt (actor, critic, settings, learning curve; see :mod:`agents.learned.marl.train`)
+and prints a one-line summary (``--json``: one JSON object).
 """
 
 from __future__ import annotations
 
 import argparse
-import sys
 
-from agents.command import print_summary, run_standalone
-from agents.learned.codes import CODE_KINDS, code_length
-from agents.learned.landscapes import LANDSCAPE_FAMILIES
-from swarm_ta_env.config import WorldConfig, check_range
+from agents.learned.codes import CODE_KINDS
+from swarm_ta_cli import options
 from swarm_ta_env.envs.rewards import REWARD_MODES
-from swarm_ta_env.scenarios import scenario_names
+
+SUMMARY = "train a MAPPO / IPPO swarm policy (TorchRL)"
 
 
-def _add_arguments(p: argparse.ArgumentParser) -> None:
+def register(sub: argparse._SubParsersAction) -> argparse.ArgumentParser:
+    """Add ``swarm-ta train-marl``."""
+    p = sub.add_parser("train-marl", help=SUMMARY, description=__doc__,
+                       formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("--algo", choices=("mappo", "ippo"), default="mappo",
                    help="mappo (critic on local features + global state, default) or ippo (local critic)")
-    p.add_argument("--scenario", default="scenario1", help=f"one of {', '.join(scenario_names())}")
-    p.add_argument("--w", type=float, default=0.5, help="weight of g in Pi, in [0, 1] (default 0.5)")
-    p.add_argument("--landscapes", choices=tuple(LANDSCAPE_FAMILIES), default=None,
-                   help="train on random landscapes instead of --scenario / --w")
+    options.add_scenario(p, options.scenario_choices())
+    options.add_w(p)
+    options.add_landscapes(p, "train on random landscapes instead of --scenario / --w")
     p.add_argument("--genome-only", action="store_true", help="act on x only (y = +1, rho = 0)")
     p.add_argument("--code", choices=CODE_KINDS, default="none",
                    help="per-robot code: none, random (uniform, --code-dim long), even ((k + 0.5) / N over a "
@@ -41,27 +41,22 @@ def _add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--unshared", action="store_true",
                    help="one actor parameter set per robot instead of one shared network")
     p.add_argument("--iterations", type=int, default=100, help="PPO iterations (default 100)")
-    p.add_argument("--n-envs", type=int, default=16, help="environments (x 20 robots, default 16)")
+    options.add_n_envs(p, 16, "environments (x 20 robots, default 16)")
     p.add_argument("--rollout-steps", type=int, default=50, help="control loops per iteration")
-    p.add_argument("--duration", type=float, default=60.0, help="training episode length in s")
-    p.add_argument("--seed", type=int, default=0)
-    p.add_argument("--out", required=True, metavar="MODEL.pt")
-    p.add_argument("--json", action="store_true", help="print one JSON object")
-    p.add_argument("--no-progress", action="store_true")
-
-
-def add_parser(sub: argparse._SubParsersAction) -> argparse.ArgumentParser:
-    """``swarm-ta train-marl``: the options of :func:`main`."""
-    p = sub.add_parser("train-marl", help="train a MAPPO / IPPO swarm policy (TorchRL)", description=__doc__,
-                       formatter_class=argparse.RawDescriptionHelpFormatter)
-    _add_arguments(p)
-    p.set_defaults(func=_run)
+    options.add_duration(p, 60.0, "training episode length in s")
+    options.add_seed(p, "seed of torch and the episodes")
+    options.add_model_outputs(p, "MODEL.pt")
+    p.set_defaults(func=run)
     return p
 
 
-def _run(args: argparse.Namespace) -> int:
+def run(args: argparse.Namespace) -> int:
+    """Train and print the summary (model, algo, what it trained on, wall s, rates, final reward)."""
+    from agents.command import print_summary
+    from agents.learned.codes import code_length
     from agents.learned.marl.features import FeatureSettings
     from agents.learned.marl.train import PPOSettings, train_marl
+    from swarm_ta_env.config import WorldConfig, check_range
 
     check_range("--w", args.w, 0, 1)
     check_range("--duration", args.duration, 0.2)
@@ -82,12 +77,3 @@ def _run(args: argparse.Namespace) -> int:
                "final_mean_reward": ck["curve"]["reward"][-1]}
     print_summary(summary, args.json)
     return 0
-
-
-def main(argv: list[str] | None = None) -> int:
-    """``python -m agents.learned.marl.cli --out MODEL.pt [...]``; bad input: exit status 2."""
-    return run_standalone("python -m agents.learned.marl.cli", __doc__, _add_arguments, _run, argv)
-
-
-if __name__ == "__main__":
-    sys.exit(main())

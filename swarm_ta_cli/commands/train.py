@@ -5,57 +5,57 @@
     swarm-ta run --algorithm sb3:s1.zip --scenario scenario1 --w 0.5   # async evaluation
 
 Writes MODEL.zip (settings inside), MODEL.json (the same settings and timings, to read),
-MODEL.monitor.csv (VecMonitor episode log) and MODEL.png (learning curve). The PPO vs EE
-benchmark is a separate entry point: ``python -m benchmarks.experiments.rl_vs_ee --out DIR``.
+MODEL.monitor.csv (VecMonitor episode log) and MODEL.png (learning curve). Learned policies
+against the EE algorithms: ``swarm-ta rl-vs-ee --out DIR``.
 """
 
 from __future__ import annotations
 
 import argparse
-import json
-import sys
-from typing import Any
 
-from agents.learned.landscapes import LANDSCAPE_FAMILIES
 from agents.learned.model_file import ALGORITHM_NAMES
-from agents.learned.observation import ACTION_MODES, ActionSettings, ObservationSettings
-from swarm_ta_env.config import check_range
-from swarm_ta_env.scenarios import scenario_names
+from agents.learned.observation import ACTION_MODES
+from swarm_ta_cli import options
+
+SUMMARY = "train a learned (SB3) swarm policy"
 
 
-def register_train(subparsers: Any) -> argparse.ArgumentParser:
-    """Add the ``train`` subcommand to the ``swarm-ta`` dispatcher."""
-    p = subparsers.add_parser("train", help="train a learned (SB3) swarm policy",
-                              description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+def register(sub: argparse._SubParsersAction) -> argparse.ArgumentParser:
+    """Add the ``train`` subcommand."""
+    p = sub.add_parser("train", help=SUMMARY, description=__doc__,
+                       formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("--algo", choices=ALGORITHM_NAMES, default="ppo", help="ppo (default) or sac")
-    p.add_argument("--scenario", default="scenario1", metavar="NAME",
-                   help=f"training landscape, one of {', '.join(scenario_names())} (default scenario1)")
-    p.add_argument("--w", type=float, default=0.5, help="weight of g in Pi, in [0, 1] (default 0.5)")
-    p.add_argument("--landscapes", choices=tuple(LANDSCAPE_FAMILIES), default=None,
-                   help="draw f, g and w per environment and episode instead of --scenario/--w")
+    options.add_scenario(p, f"training landscape, {options.scenario_choices()} (default scenario1)")
+    options.add_w(p)
+    options.add_landscapes(p, "draw f, g and w per environment and episode instead of --scenario/--w")
     p.add_argument("--timesteps", type=int, default=2_000_000,
                    help="robot transitions to train on (default 2e6, about a minute of PPO here)")
-    p.add_argument("--seed", type=int, default=0, help="seed of SB3, torch and the episodes")
-    p.add_argument("--n-envs", type=int, default=16,
-                   help="environments B; the VecEnv has B x 20 robot slots (default 16)")
-    p.add_argument("--duration", type=float, default=60.0, help="training episode length in s")
+    options.add_seed(p, "seed of SB3, torch and the episodes")
+    options.add_n_envs(p, 16, "environments B; the VecEnv has B x 20 robot slots (default 16)")
+    options.add_duration(p, 60.0, "training episode length in s")
     p.add_argument("--history", type=int, default=2, help="own earlier loops in the observation")
     p.add_argument("--action-mode", choices=ACTION_MODES, default="delta",
                    help="delta (x += 0.1 a, default) or absolute (x = (a + 1) / 2)")
     p.add_argument("--sampled-eval", action="store_true",
                    help="the saved model acts by sampling its Gaussian when evaluated (PPO; "
                         "recommended with --landscapes random), not by its mean action")
-    p.add_argument("--out", required=True, metavar="MODEL.zip", help="where to save the model")
+    options.add_out(p, metavar="MODEL.zip", help="where to save the model")
     p.add_argument("--no-plot", action="store_true", help="skip the learning-curve figure")
-    p.add_argument("--no-progress", action="store_true", help="no progress bar")
-    p.add_argument("--json", action="store_true", help="print the result as one JSON object")
-    p.set_defaults(func=_train_command)
+    options.add_no_progress(p)
+    options.add_json(p, "print the result as one JSON object")
+    p.set_defaults(func=run)
     return p
 
 
-def _train_command(args: argparse.Namespace) -> int:
+def run(args: argparse.Namespace) -> int:
+    """Train and print where the model went, how long it took and how to evaluate it."""
+    import json
+    import sys
+
+    from agents.learned.observation import ActionSettings, ObservationSettings
     from agents.learned.train import train
     from agents.learned.vec_env import TRAIN_WORLD
+    from swarm_ta_env.config import check_range
 
     check_range("--timesteps", args.timesteps, 1, integer=True)
     check_range("--n-envs", args.n_envs, 1, integer=True)
