@@ -47,13 +47,15 @@ def variant(definition: ExperimentDefinition, *, quick: bool = False,
 
 
 def run_reporting(jobs: Sequence[Job], *, workers: int | None = None, scheduler: str | None = None,
-                  cells_per_task: int | None = None, progress: bool = True) -> RunSummary:
-    """:func:`benchmarks.experiments.runner.run_jobs`, with what it will do and what it did on
-    stderr (cells, episodes, wall seconds, episodes per second)."""
+                  cells_per_task: int | None = None, progress: bool = True,
+                  intro: str | None = None) -> RunSummary:
+    """:func:`benchmarks.experiments.runner.run_jobs`, with what it will do (``intro``, or the
+    count of experiments, cells and episodes) and what it did on stderr (cells, episodes, wall
+    seconds, episodes per second)."""
     from benchmarks.experiments.runner import run_jobs
 
     n_runs = sum(j.definition.n_runs for j in jobs)
-    print(f"{len(jobs)} experiment(s), {sum(len(j.definition.cells()) for j in jobs)} cells, "
+    print(intro or f"{len(jobs)} experiment(s), {sum(len(j.definition.cells()) for j in jobs)} cells, "
           f"{n_runs} episodes", file=sys.stderr)
     s = run_jobs(jobs, workers=workers, scheduler=scheduler, cells_per_task=cells_per_task,
                  progress=progress)

@@ -20,7 +20,6 @@ from __future__ import annotations
 
 import hashlib
 import re
-import sys
 from pathlib import Path
 from typing import Any
 
@@ -69,8 +68,9 @@ def run_benchmark(algorithms: list[str] | tuple[str, ...], out: str | Path, *,
                   progress: bool = True) -> tuple[pd.DataFrame, list[Path]]:
     """Run (or resume) the reference rows and ``algorithms`` on every task of ``suite`` into
     ``out``, score them and write the outputs; returns (long leaderboard table, files)."""
-    from benchmarks.experiments.runner import Job, run_jobs
+    from benchmarks.experiments.runner import Job
     from benchmarks.experiments.store import read_results
+    from benchmarks.experiments.workflow import run_reporting
     from benchmarks.leaderboard.scoring import leaderboard, score_runs
 
     suite = load_suite(suite) if isinstance(suite, str) else suite
@@ -84,12 +84,10 @@ def run_benchmark(algorithms: list[str] | tuple[str, ...], out: str | Path, *,
     jobs = [Job(definition, str(runs / folder_name(a) / group))
             for a in algs for group, definition in suite.definitions(a, quick, seeds)]
     n_runs = sum(j.definition.n_runs for j in jobs)
-    print(f"{suite.name}: {len(algs)} policies x {len(suite.tasks())} tasks x {n_seeds} seeds = "
-          f"{n_runs} episodes of {duration:g} s ({variant})", file=sys.stderr)
-    s = run_jobs(jobs, workers=workers, scheduler=scheduler, cells_per_task=cells_per_task,
-                 progress=progress)
-    print(f"ran {s.cells_run} cells ({s.runs} episodes) in {s.wall_s:.1f} s; {s.cells_skipped} "
-          "cells were already stored", file=sys.stderr)
+    run_reporting(jobs, workers=workers, scheduler=scheduler, cells_per_task=cells_per_task,
+                  progress=progress,
+                  intro=f"{suite.name}: {len(algs)} policies x {len(suite.tasks())} tasks x {n_seeds} "
+                        f"seeds = {n_runs} episodes of {duration:g} s ({variant})")
     scores = pd.concat([score_runs(suite, *read_results(j.out)) for j in jobs], ignore_index=True)
     board = leaderboard(scores, algs, suite)
     return board, write_outputs(board, scores, suite, out, variant, n_seeds, duration)
