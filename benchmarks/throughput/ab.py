@@ -77,12 +77,24 @@ def export_revision(rev: str, repo: Path = REPO, cache: Path | None = None) -> t
     return root, suffix
 
 
+def engine_module(package: str) -> Any:
+    """The module that defines ``SwarmEngine`` in ``package`` (a version of ``swarm_ta_env``):
+    ``sim.engine`` since the engine moved there, ``engine`` in older revisions."""
+    for name in (f"{package}.sim.engine", f"{package}.engine"):
+        try:
+            return importlib.import_module(name)
+        except ModuleNotFoundError as exc:
+            if exc.name is None or not name.startswith(exc.name):
+                raise  # the module exists but one of its own imports is missing
+    raise ModuleNotFoundError(f"no SwarmEngine module in {package} (sim/engine.py or engine.py)")
+
+
 def _runner(prefix: str, algorithm: str, n_robots: int, n_envs: int,
             ticks: int) -> tuple[Callable[[], float], Any]:
     """A function that resets and runs one engine of package set ``prefix`` for ``ticks``
     ticks (fused path, :meth:`WorldConfig.at_density`) and returns its wall time in s."""
     cfg = importlib.import_module(f"swarm_ta_env{prefix}.config")
-    eng = importlib.import_module(f"swarm_ta_env{prefix}.engine")
+    eng = engine_module(f"swarm_ta_env{prefix}")
     reg = importlib.import_module(f"agents{prefix}.registry")
     world = cfg.WorldConfig.at_density(n_robots, duration_s=60.0)
     engine = eng.SwarmEngine(world, "scenario1", 0.5, n_envs)

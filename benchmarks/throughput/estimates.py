@@ -1,18 +1,24 @@
-"""A Table-1 cell's wall time and the full-reproduction estimate derived from it."""
+"""A Table-1 cell's wall time, the full-reproduction estimate derived from it, and the
+reproduction itself (``swarm-ta reproduce`` from a cold numba cache, on request), each time
+also scaled to a 12 ms host (:func:`scaled_time_row`)."""
 
 from __future__ import annotations
 
 import math
 import os
 import statistics
+import subprocess
+import sys
+import tempfile
 import time
 from typing import Any
 
 from agents.loop import run_episodes
 from agents.registry import PAPER_ALGORITHMS
-from benchmarks.throughput.harness import numba_threads, result_row
-from benchmarks.throughput.targets import TARGET_REPRODUCTION_S_MAX
+from benchmarks.throughput.harness import host_factor, host_speed, rate_of, result_row
+from benchmarks.throughput.targets import RATIO_TARGETS, TARGET_REPRODUCTION_S_MAX
 from swarm_ta_env.config import WorldConfig, check_range
+from swarm_ta_env.sim.threaded.limit import thread_limit
 
 
 def reproduction_episodes() -> tuple[int, str]:
@@ -36,7 +42,7 @@ def measure_experiment(n_seeds: int = 20, duration_s: float = 60.0, *, repeats: 
     world = WorldConfig(duration_s=duration_s)
     tag, how = ("", "") if threads is None else (f"/threads{threads}", f", {threads} thread(s)")
     rows = []
-    with numba_threads(threads):
+    with thread_limit(threads, torch_threads=None):
         for alg in PAPER_ALGORITHMS:
             run_episodes(alg, "scenario1", 0.5, 2, world.replace(duration_s=0.1), optimality_gap=False)
             walls, cpus = [], []
@@ -68,3 +74,49 @@ def measure_experiment(n_seeds: int = 20, duration_s: float = 60.0, *, repeats: 
                         episodes=episodes, episodes_source=source, workers=workers,
                         episodes_per_s=workers / per_episode_s))
     return rows
+
+
+def scaled_time_row(name: str, what: str, measured: dict[str, Any],
+                    probes: list[dict[str, float]]) -> dict[str, Any]:
+    """A wall time (``measured``: a row in s) scaled to a 12 ms host: s x 12 / probe_ms,
+    probe_ms the mean python-loop time of the :func:`host_speed` ``probes`` taken beside it
+    (:func:`~benchmarks.throughput.harness.host_factor`); the target is
+    :data:`~benchmarks.throughput.targets.RATIO_TARGETS`'s for ``name``. ``measured`` and
+    ``host`` (the factor) are kept in the row."""
+    host = host_factor(probes)
+    target = RATIO_TARGETS.get(name)
+    return result_row(name, what, path=measured["path"], B=measured["B"], N=measured["N"],
+                      rate=measured["rate"] * host["rate"], unit="s", wall_s=measured["wall_s"],
+                      cpu_s=measured["cpu_s"], target=None if target is None else target.value,
+                      target_max=target is not None and target.kind == "max",
+                      measured=rate_of(measured["what"], measured["rate"], "s"), host=host)
+
+
+def measure_reproduction(*, quick: bool = False, timeout_s: float = 7200.0,
+                         extra_args: tuple[str, ...] = ()) -> list[dict[str, Any]]:
+    """Wall time of ``swarm-ta reproduce`` (``--quick`` with ``quick``; ``extra_args`` appended)
+    in a fresh process with an empty numba cache (every kernel compiles, in the workers too),
+    into a temporary folder, with host probes just before and after: the ``reproduction/cold``
+    row (s) and ``reproduction/cold_scaled`` (:func:`scaled_time_row`, target <= 180 s for the
+    full reproduction). Minutes: only ``swarm-ta bench --reproduce`` runs it."""
+    before = host_speed()
+    with tempfile.TemporaryDirectory(prefix="swarm-ta-reproduce-") as tmp:
+        args = [sys.executable, "-m", "swarm_ta_cli", "reproduce", "--out", os.path.join(tmp, "out"),
+                "--no-progress", *(("--quick",) if quick else ()), *extra_args]
+        env = {**os.environ, "NUMBA_CACHE_DIR": os.path.join(tmp, "numba")}
+        t0, times0 = time.perf_counter(), os.times()
+        proc = subprocess.run(args, env=env, capture_output=True, text=True, timeout=timeout_s, check=False)
+        wall, times1 = time.perf_counter() - t0, os.times()
+    if proc.returncode != 0:
+        raise RuntimeError(f"{' '.join(args)} failed: {proc.stderr.strip()[-500:]}")
+    cpu = times1.children_user + times1.children_system - times0.children_user - times0.children_system
+    after = host_speed()
+    how = " --quick" if quick else ""
+    raw = result_row("reproduction/cold" + ("_quick" if quick else ""),
+                     f"swarm-ta reproduce{how}, cold numba cache, fresh process", path="auto", B=None,
+                     N=None, rate=wall, unit="s", wall_s=wall, cpu_s=cpu, quick=quick,
+                     host_before=before, host_after=after)
+    scaled = scaled_time_row("reproduction/cold_scaled" + ("_quick" if quick else ""),
+                             f"swarm-ta reproduce{how}, cold cache, scaled to a 12 ms host", raw,
+                             [before, after])
+    return [raw, scaled]

@@ -1,17 +1,19 @@
-"""What every measurement shares: the result row, the machine description, the host's speed
-right now, numba threads."""
+"""What every measurement shares: the result row (and the ratio row of two rates measured in
+the same run), the machine description, the host's speed right now, free memory, and the timed
+loop of the API benchmarks (best of a few windows)."""
 
 from __future__ import annotations
 
+import math
 import os
 import platform
 import time
-from collections.abc import Iterator
-from contextlib import contextmanager
+from collections.abc import Callable
 from typing import Any
 
 import numpy as np
 
+from benchmarks.throughput.targets import HOST_REFERENCE_MS, RATIO_TARGETS, Target
 from swarm_ta_env.config import check_range
 
 
@@ -19,8 +21,10 @@ def result_row(name: str, what: str, *, path: str, B: int | None, N: int | None,
                unit: str, wall_s: float, cpu_s: float, target: float | None = None,
                target_max: bool = False, **extra: Any) -> dict[str, Any]:
     """One measurement (the keys listed in :mod:`benchmarks.throughput`); ``met`` compares
-    ``rate`` with ``target`` (at most it, with ``target_max``)."""
-    met = None if target is None else bool(rate <= target if target_max else rate >= target)
+    ``rate`` with ``target`` (at most it, with ``target_max``); None without a target or when
+    the row says ``available=False`` (nothing was measured)."""
+    met = None if target is None or extra.get("available") is False or not math.isfinite(rate) else bool(
+        rate <= target if target_max else rate >= target)
     return {"name": name, "what": what, "path": path, "B": B, "N": N, "rate": float(rate),
             "unit": unit, "wall_s": float(wall_s), "cpu_s": float(cpu_s), "target": target,
             "target_kind": "max" if target_max else "min", "met": met, **extra}
@@ -110,16 +114,87 @@ def speed_change(before: dict[str, float], after: dict[str, float]) -> float:
     return max(max(before[k], after[k]) / max(min(before[k], after[k]), 1e-12) for k in before)
 
 
-@contextmanager
-def numba_threads(threads: int | None) -> Iterator[int]:
-    """Run the block with numba's thread count set to ``threads`` (None: unchanged)."""
-    import numba
+def unavailable_row(name: str, what: str, reason: str, *, path: str, unit: str, B: int | None = None,
+                    N: int | None = None, **extra: Any) -> dict[str, Any]:
+    """A row that stands for a measurement not made here (``available`` False, rate 0, ``met``
+    None; the target of :data:`~benchmarks.throughput.targets.RATIO_TARGETS` for ``name``, if
+    any, is kept); ``reason`` says why (the table prints "unavailable (reason)")."""
+    target = RATIO_TARGETS.get(name)
+    return result_row(name, what, path=path, B=B, N=N, rate=0.0, unit=unit, wall_s=0.0, cpu_s=0.0,
+                      target=None if target is None else target.value,
+                      target_max=target is not None and target.kind == "max",
+                      available=False, reason=reason, **extra)
 
-    old = numba.get_num_threads()
-    if threads is not None:
-        check_range("threads", threads, 1, numba.config.NUMBA_NUM_THREADS, integer=True)
-        numba.set_num_threads(int(threads))
+
+def rate_of(name: str, rate: float, unit: str, **extra: Any) -> dict[str, Any]:
+    """One of the two rates a ratio row divides: what it is (``name``), ``rate`` in ``unit``."""
+    return {"name": name, "rate": float(rate), "unit": unit, **extra}
+
+
+def ratio_row(name: str, what: str, numerator: dict[str, Any], denominator: dict[str, Any], *,
+              path: str, B: int | None, N: int | None, wall_s: float, cpu_s: float,
+              target: Target | None = None, **extra: Any) -> dict[str, Any]:
+    """A row whose rate is ``numerator["rate"] / denominator["rate"]`` (unit ``"ratio"``), two
+    rates (:func:`rate_of`) measured in the same run and kept in the row (``numerator``,
+    ``denominator``), so the JSON explains itself and no absolute figure is needed to compare
+    two runs. ``target``: default :data:`~benchmarks.throughput.targets.RATIO_TARGETS`'s entry
+    for ``name`` (None: no target). A zero or non-finite denominator gives a NaN rate (``met``
+    None)."""
+    target = RATIO_TARGETS.get(name) if target is None else target
+    num, den = float(numerator["rate"]), float(denominator["rate"])
+    rate = num / den if den > 0 and math.isfinite(den) and math.isfinite(num) else math.nan
+    return result_row(name, what, path=path, B=B, N=N, rate=rate, unit="ratio", wall_s=wall_s,
+                      cpu_s=cpu_s, target=None if target is None else target.value,
+                      target_max=target is not None and target.kind == "max",
+                      numerator=numerator, denominator=denominator, **extra)
+
+
+def host_factor(probes: list[dict[str, float]], reference_ms: float = HOST_REFERENCE_MS) -> dict[str, Any]:
+    """How fast this host ran beside a measurement, relative to a ``reference_ms`` host: the
+    mean python-loop time of :func:`host_speed` ``probes`` (ms) is ``probe_ms``, and ``rate``
+    = ``reference_ms / probe_ms`` (> 1: faster than the reference). A rate divided by it is the
+    rate scaled to the reference host (a real-time factor x probe_ms / 12); a time multiplied
+    by it, the time there (wall s x 12 / probe_ms). In :func:`rate_of` form."""
+    if not probes:
+        raise ValueError("host_factor needs at least one host_speed() probe")
+    probe_ms = sum(p["python_ms"] for p in probes) / len(probes)
+    return rate_of(f"speed vs a {reference_ms:g} ms host ({reference_ms:g} / probe_ms)",
+                   reference_ms / probe_ms, "x", probe_ms=probe_ms, reference_ms=reference_ms)
+
+
+def available_memory_bytes() -> int | None:
+    """``MemAvailable`` of ``/proc/meminfo`` in bytes (what can be allocated without swapping),
+    None where the file does not exist."""
     try:
-        yield numba.get_num_threads()
-    finally:
-        numba.set_num_threads(old)
+        with open("/proc/meminfo") as fh:
+            for line in fh:
+                if line.startswith("MemAvailable:"):
+                    return int(line.split()[1]) * 1024  # kB
+    except OSError:
+        return None
+    return None
+
+
+def best_rate(step: Callable[[], object], seconds: float, min_calls: int,
+              repeats: int = 3) -> dict[str, Any]:
+    """Call ``step`` once untimed (numba compiles or loads on first use), then in ``repeats``
+    windows of ``seconds / repeats`` wall seconds (at least ``min_calls`` calls each). Returns
+    ``calls_per_s`` (the best window: the least disturbed by other processes on a shared
+    machine), ``windows`` (every window's calls per second), ``wall_s`` and ``cpu_s`` (this
+    process's CPU seconds) over all windows, and ``calls``."""
+    check_range("seconds", seconds, 0)
+    check_range("min_calls", min_calls, 1, integer=True)
+    check_range("repeats", repeats, 1, integer=True)
+    step()
+    rates, wall, calls = [], 0.0, 0
+    cpu0 = time.process_time()
+    for _ in range(repeats):
+        n, t0 = 0, time.perf_counter()
+        while n < min_calls or time.perf_counter() - t0 < seconds / repeats:
+            step()
+            n += 1
+        dt = time.perf_counter() - t0
+        rates.append(n / dt if dt > 0 else math.inf)
+        wall, calls = wall + dt, calls + n
+    return {"calls_per_s": max(rates), "windows": rates, "wall_s": wall,
+            "cpu_s": time.process_time() - cpu0, "calls": calls}

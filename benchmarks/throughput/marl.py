@@ -1,8 +1,9 @@
-"""The multi-agent RL rows of ``swarm-ta bench``: the native TorchRL env (and the cost of its
-guard on non-finite actions, as a share of a step), the PettingZoo env and TorchRL's
-PettingZooWrapper (:mod:`benchmarks.throughput.envs`), and MAPPO training throughput
-(:mod:`benchmarks.throughput.training`), as rows of :func:`benchmarks.throughput.harness.result_row`'s
-shape. Skipped, with a row that says why, when the ``marl`` extra (torch, torchrl) is missing.
+"""The multi-agent RL rows of ``swarm-ta bench``: the native TorchRL env's guard on non-finite
+actions (as a share of a step), one decision per sync loop, TorchRL's PettingZooWrapper
+(:mod:`benchmarks.throughput.torchrl_env`), and MAPPO training throughput
+(:mod:`benchmarks.throughput.training`). The native env's own rate is measured beside its
+peer, VMAS (:mod:`benchmarks.throughput.peers`). Skipped, with a row that says why, when the
+``marl`` extra (torch, torchrl) is missing.
 """
 
 from __future__ import annotations
@@ -10,41 +11,26 @@ from __future__ import annotations
 import math
 from typing import Any
 
-from benchmarks.throughput.harness import result_row
-
-TARGET_MAPPO_TRANSITIONS = 5e4  # robot transitions/s while training MAPPO on 2 cores (issue 11)
-
-
-def _as_row(r: dict[str, Any], path: str) -> dict[str, Any]:
-    """A :mod:`benchmarks.throughput.envs` dict completed with the keys every bench row has."""
-    row = {"path": path, "B": r.get("B"), "N": r.get("N"), "cpu_s": math.nan,
-           "target_kind": "min", **r}
-    return row
+from benchmarks.throughput.harness import result_row, unavailable_row
+from benchmarks.throughput.targets import TARGET_MAPPO_TRANSITIONS
 
 
 def measure_marl(*, quick: bool = False, seconds: float = 1.5) -> list[dict[str, Any]]:
-    """Rows of robot-steps/s (envs) and robot transitions/s (MAPPO training, full only)."""
+    """Rows of the action guard (both), sync decisions and the wrapper (robot-steps/s) and
+    MAPPO training (robot transitions/s; full only), on one numba and one torch thread."""
     try:
-        from benchmarks.throughput import envs as bench_marl
-        from benchmarks.throughput import training as bench_train
+        from benchmarks.throughput import torchrl_env as T
+        from benchmarks.throughput import training
     except ImportError as exc:  # the marl extra is not installed
-        return [result_row("marl/unavailable", "native TorchRL env and MAPPO", path="torchrl",
-                           B=None, N=None, rate=0.0, unit="robot-steps/s", wall_s=0.0, cpu_s=0.0,
-                           available=False, reason=f"{type(exc).__name__}: {exc}")]
+        return [unavailable_row("marl/unavailable", "native TorchRL env and MAPPO",
+                                f"{type(exc).__name__}: {exc}", path="torchrl", unit="robot-steps/s")]
     secs = max(seconds, 0.3)
-    rows = [_as_row(bench_marl.measure_native(loop="step", seconds=secs, numba_threads=1,
-                                              torch_threads=1), "torchrl"),
-            _as_row(bench_marl.measure_action_guard(seconds=secs, numba_threads=1,
-                                                    torch_threads=1), "torchrl")]
+    rows = [T.measure_action_guard(seconds=secs, numba_threads=1, torch_threads=1)]
     if quick:
         return rows
-    rows.append(_as_row(bench_marl.measure_native(loop="rollout", seconds=secs, numba_threads=1,
-                                                  torch_threads=1), "torchrl"))
-    rows += [_as_row(r, "torchrl") for r in bench_marl.measure_sync_decisions(
-        seconds=secs, numba_threads=1, torch_threads=1)]
-    rows.append(_as_row(bench_marl.measure_pettingzoo_wrapper(seconds=secs, numba_threads=1,
-                                                              torch_threads=1), "torchrl"))
-    t = bench_train.measure_mappo_throughput()
+    rows += T.measure_sync_decisions(seconds=secs, numba_threads=1, torch_threads=1)
+    rows.append(T.measure_pettingzoo_wrapper(seconds=secs, numba_threads=1, torch_threads=1))
+    t = training.measure_mappo_throughput()
     rows.append(result_row(
         "mappo/train", "MAPPO training (collection + PPO updates), sync loops", path="torchrl",
         B=t["n_envs"], N=t["n_robots"], rate=t["train_transitions_per_s"],

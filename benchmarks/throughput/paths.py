@@ -1,4 +1,4 @@
-"""Throughput of the engine's two paths, of a policy, and of the PettingZoo API."""
+"""Throughput of the engine's two paths (tick by tick, fused) and the cost of a policy on each."""
 
 from __future__ import annotations
 
@@ -12,18 +12,18 @@ import numpy as np
 from agents.base import LoopView
 from agents.loop import run_fused
 from agents.registry import make_policy
-from benchmarks.throughput.harness import numba_threads, result_row
+from benchmarks.throughput.harness import result_row
 from benchmarks.throughput.targets import (
     GRID_B,
     GRID_N,
     PATHS,
     TARGET_COST_RATIO_MAX,
     TARGET_EE_N20_B1024,
-    TARGET_PETTINGZOO,
     TARGET_STATIC_N20_B1024,
 )
 from swarm_ta_env.config import WorldConfig, check_choice, check_range
 from swarm_ta_env.sim.engine import SwarmEngine
+from swarm_ta_env.sim.threaded.limit import thread_limit
 
 
 def measure_engine(n_envs: int, n_robots: int, *, path: str = "engine", algorithm: str = "static",
@@ -51,7 +51,8 @@ def measure_engine(n_envs: int, n_robots: int, *, path: str = "engine", algorith
     world = WorldConfig.at_density(N, duration_s=duration_s)
     cap = math.inf if max_ticks is None else int(max_ticks)
     runner = _engine_loop if path == "engine" else _fused_loop
-    with numba_threads(threads) as used:
+    with thread_limit(threads, torch_threads=None) as counts:
+        used = counts["numba_threads"]
         first_call_s = first_call(path, world, algorithm, scenario, w)
         ticks, episodes, wall, cpu, nbytes = runner(world, B, algorithm, scenario, w, seconds,
                                                     min_ticks, cap)
@@ -178,50 +179,3 @@ def measure_policy_cost(n_envs: int = 1024, n_robots: int = 20, *, algorithm: st
         ee["static_rate"] = base["rate"]
         out += [base, ee]
     return out
-
-
-def measure_pettingzoo(n_robots: int = 20, *, actions: str = "static", seconds: float = 1.0,
-                       min_steps: int = 10) -> dict[str, Any]:
-    """Agent-steps per second (robots x ``step()`` calls per wall second) of one
-    ``swarm_task_allocation_v0.parallel_env``. ``actions="static"`` sends back each robot's
-    own (x, y, rho) from its observation; ``"random"`` draws x ~ U(0, 1), y = +-1, rho = 0.
-    Returns ``available: False`` (rate 0) when the env module cannot be imported."""
-    check_choice("actions", actions, ("static", "random"))
-    check_range("n_robots", n_robots, 1, integer=True)
-    check_range("seconds", seconds, 0)
-    name, what = f"pettingzoo/{actions}/N{n_robots}", f"PettingZoo parallel_env, {actions} actions"
-    try:
-        from swarm_ta_env import swarm_task_allocation_v0 as zoo
-    except ImportError as exc:
-        return result_row(name, what, path="pettingzoo", B=1, N=n_robots, rate=0.0,
-                       unit="agent-steps/s", wall_s=0.0, cpu_s=0.0, target=None,
-                       available=False, reason=f"{type(exc).__name__}: {exc}")
-    env = zoo.parallel_env(n_robots=n_robots, dtype=np.float64, action_mode="raw")  # [x, y, rho] as sent
-    agents = list(env.possible_agents)
-    rng = np.random.default_rng(0)
-
-    def act(obs: dict[str, np.ndarray]) -> dict[str, np.ndarray]:
-        if actions == "static":  # each robot's own x, y, rho back: nothing changes
-            return {a: o[[0, 2, 3]] for a, o in obs.items()}
-        A = np.zeros((n_robots, 3))
-        A[:, 0], A[:, 1] = rng.random(n_robots), np.where(rng.random(n_robots) < 0.5, -1.0, 1.0)
-        return dict(zip(agents, A, strict=True))
-
-    t_first = time.perf_counter()
-    obs, _ = env.reset(seed=0)
-    obs = env.step(act(obs))[0]
-    first_call_s = time.perf_counter() - t_first
-    steps = episodes = 0
-    cpu0, t0 = time.process_time(), time.perf_counter()
-    while steps < min_steps or time.perf_counter() - t0 < seconds:
-        if not env.agents:
-            obs, _ = env.reset(seed=episodes + 1)
-            episodes += 1
-        obs = env.step(act(obs))[0]
-        steps += 1
-    wall, cpu = time.perf_counter() - t0, time.process_time() - cpu0
-    rate = n_robots * steps / wall
-    return result_row(name, what, path="pettingzoo", B=1, N=n_robots, rate=rate, unit="agent-steps/s",
-                   wall_s=wall, cpu_s=cpu, target=TARGET_PETTINGZOO if n_robots == 20 else None,
-                   available=True, steps=steps, agent_steps=n_robots * steps,
-                   first_call_s=first_call_s)

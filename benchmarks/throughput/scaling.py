@@ -17,7 +17,8 @@ robot-tick should not grow with N (uniform neighbour grid). Rows are those of
   robot-tick of a swarm small enough to stay in cache (:data:`CEILING_N` robots, one thread)
   spread over every thread (:func:`measure_real_time_ceiling`), so a row short of its target
   says whether the host's cores or the engine are short;
-- ``N = 1,000,000``: the same, at one million robots.
+- ``N = 1,000,000``: the same, at one million robots (run by
+  :mod:`~benchmarks.throughput.efficiency`, which judges these swarms against the ceiling).
 """
 
 from __future__ import annotations
@@ -30,6 +31,7 @@ import numpy as np
 
 from benchmarks.throughput.harness import host_speed, result_row
 from benchmarks.throughput.paths import measure_engine
+from benchmarks.throughput.targets import TARGET_REAL_TIME_100K
 from swarm_ta_env.config import WorldConfig, check_range
 
 SCALING_N = (20, 200, 2000, 20_000, 100_000)
@@ -37,7 +39,6 @@ QUICK_SCALING_N = (20, 200, 2000)
 SCALING_B = (1, 1024)
 REAL_TIME_N = 100_000
 MILLION = 1_000_000
-TARGET_REAL_TIME_100K = 2.0  # one swarm of 100,000 robots >= 2x real time (issue 12)
 CEILING_N = 2000  # robots of the in-cache swarm of the ceiling: ~2.5 MB of state, < any L3 here
 MEMORY_BUDGET_BYTES = 4 * 2**30  # largest B x N state a scaling cell may allocate
 
@@ -106,59 +107,80 @@ def _one_swarm_probed(n_robots: int, algorithm: str, **kw: Any) -> tuple[dict[st
 
 
 def measure_real_time(n_robots: int = REAL_TIME_N, algorithm: str = "biobjective_ee", *,
-                      seconds: float = 3.0, min_ticks: int = 5) -> dict[str, Any]:
+                      seconds: float = 3.0, min_ticks: int = 5, threads: int | None = None) -> dict[str, Any]:
     """One swarm of N robots on the fused path: simulated seconds per wall second (``rate``,
     unit ``x real time``), plus its robot-ticks/s and ns per robot-tick, and the host's speed
     just before and after (``host_before``, ``host_after``: :func:`host_speed`), which this
-    memory-bound row depends on most."""
-    row, probes = _one_swarm_probed(n_robots, algorithm, seconds=seconds, min_ticks=min_ticks)
+    memory-bound row depends on most. ``threads``: numba threads (None: as configured)."""
+    row, probes = _one_swarm_probed(n_robots, algorithm, seconds=seconds, min_ticks=min_ticks,
+                                    threads=threads)
     dt = WorldConfig().dt_s
     factor = row["ticks"] * dt / row["wall_s"] if row["wall_s"] > 0 else math.inf
     target = TARGET_REAL_TIME_100K if n_robots == REAL_TIME_N else None
     return result_row(f"real_time/{algorithm}/N{n_robots}",
                       f"one swarm of {n_robots:,} robots, {algorithm}: simulated s per wall s",
                       path="fused", B=1, N=n_robots, rate=factor, unit="x real time",
-                      wall_s=row["wall_s"], cpu_s=row["cpu_s"], target=target, ticks=row["ticks"],
+                      wall_s=row["wall_s"], cpu_s=row["cpu_s"], target=target, algorithm=algorithm,
+                      ticks=row["ticks"],
                       robot_ticks_per_s=row["rate"], ns_per_robot_tick=row["ns_per_robot_tick"],
                       state_gb=row["state_gb"], first_call_s=row["first_call_s"], threads=row["threads"],
                       **probes)
+
+
+def measure_in_cache(algorithm: str = "biobjective_ee", *, small_n: int = CEILING_N,
+                     seconds: float = 3.0, min_ticks: int = 5) -> dict[str, Any]:
+    """The fused path's cost per robot-tick of one swarm small enough to stay in cache
+    (``small_n`` robots) on ONE thread: :func:`measure_engine`'s row, with the host's speed just
+    before and after (``host_before``, ``host_after``). The in-cache cost a large swarm would
+    have if no robot ever waited on memory."""
+    check_range("small_n", small_n, 1, integer=True)
+    row, probes = _one_swarm_probed(small_n, algorithm, seconds=seconds, min_ticks=min_ticks, threads=1)
+    return {**row, "N": small_n, "algorithm": algorithm, **probes}
+
+
+def ceiling_row(in_cache: dict[str, Any], n_robots: int, threads: int) -> dict[str, Any]:
+    """The real-time factor one swarm of N = ``n_robots`` robots would reach with the in-cache
+    cost per robot-tick of ``in_cache`` (:func:`measure_in_cache`) shared perfectly over
+    ``threads`` threads: dt / (ns per robot-tick x N / threads) (``rate``, unit ``x real
+    time``; ``ns_per_robot_tick`` is the one-thread in-cache cost)."""
+    check_range("n_robots", n_robots, 1, integer=True)
+    check_range("threads", threads, 1, integer=True)
+    tick_s = in_cache["ns_per_robot_tick"] * 1e-9 * n_robots / threads
+    factor = WorldConfig().dt_s / tick_s if tick_s > 0 else math.inf
+    small_n, algorithm = in_cache["N"], in_cache["algorithm"]
+    return result_row(f"real_time_ceiling/{algorithm}/N{n_robots}",
+                      f"one swarm of {n_robots:,} robots, {algorithm}: host ceiling "
+                      f"({small_n:,} in cache, 1 thread, x {threads})",
+                      path="fused", B=1, N=n_robots, rate=factor, unit="x real time",
+                      wall_s=in_cache["wall_s"], cpu_s=in_cache["cpu_s"], small_n=small_n, threads=threads,
+                      ns_per_robot_tick=in_cache["ns_per_robot_tick"],
+                      host_before=in_cache["host_before"], host_after=in_cache["host_after"])
 
 
 def measure_real_time_ceiling(n_robots: int = REAL_TIME_N, algorithm: str = "biobjective_ee", *,
                               small_n: int = CEILING_N, seconds: float = 3.0,
                               min_ticks: int = 5) -> dict[str, Any]:
     """The real-time factor one swarm of N = ``n_robots`` robots would reach on this host with
-    no cache miss and perfect sharing over the T numba threads: the fused path's ns per
-    robot-tick for one swarm of ``small_n`` robots (whose state stays in cache) on ONE thread,
-    times N / T, against the tick's dt (``rate``, unit ``x real time``; ``ns_per_robot_tick``
-    is that one-thread in-cache cost). An upper bound: a larger swarm's robots wait on memory,
-    and threads never split a tick's serial parts. Like :func:`measure_real_time`, it carries
-    the host's speed just before and after (``host_before``, ``host_after``): a slow spell
-    lowers the ceiling as much as the row."""
+    no cache miss and perfect sharing over the T numba threads (:func:`ceiling_row` of
+    :func:`measure_in_cache`). An upper bound: a larger swarm's robots wait on memory, and
+    threads never split a tick's serial parts. Like :func:`measure_real_time`, it carries the
+    host's speed just before and after (``host_before``, ``host_after``): a slow spell lowers
+    the ceiling as much as the row."""
     import numba
 
     check_range("n_robots", n_robots, 1, integer=True)
-    check_range("small_n", small_n, 1, integer=True)
-    threads = numba.get_num_threads()
-    row, probes = _one_swarm_probed(small_n, algorithm, seconds=seconds, min_ticks=min_ticks,
-                                    threads=1)
-    tick_s = row["ns_per_robot_tick"] * 1e-9 * n_robots / threads
-    factor = WorldConfig().dt_s / tick_s if tick_s > 0 else math.inf
-    return result_row(f"real_time_ceiling/{algorithm}/N{n_robots}",
-                      f"one swarm of {n_robots:,} robots, {algorithm}: host ceiling "
-                      f"({small_n:,} in cache, 1 thread, x {threads})",
-                      path="fused", B=1, N=n_robots, rate=factor, unit="x real time",
-                      wall_s=row["wall_s"], cpu_s=row["cpu_s"], small_n=small_n, threads=threads,
-                      ns_per_robot_tick=row["ns_per_robot_tick"], **probes)
+    in_cache = measure_in_cache(algorithm, small_n=small_n, seconds=seconds, min_ticks=min_ticks)
+    return ceiling_row(in_cache, n_robots, numba.get_num_threads())
 
 
 def run_scaling(*, quick: bool = False, seconds: float | None = None,
                 progress: Callable[[str], None] | None = None) -> list[dict[str, Any]]:
-    """Every scaling row of ``swarm-ta bench``. Full: cost per robot-tick at B in {1, 1024} x
+    """The scaling rows of ``swarm-ta bench``. Full: cost per robot-tick at B in {1, 1024} x
     N in {20, ..., 100,000} (what fits in 4 GiB), memory per robot at N = 100,000, one swarm
-    of 100,000 robots against real time (static and bi-objective EE) and its ceiling on this
-    host (:func:`measure_real_time_ceiling`), and N = 1,000,000.
-    ``quick``: N up to 2,000, memory and real time at N = 2,000, no million."""
+    of 100,000 robots against real time with the static policy and its ceiling on this host
+    (:func:`measure_real_time_ceiling`). ``quick``: N up to 2,000, memory and real time at
+    N = 2,000. Bi-objective EE's large swarms, N = 1,000,000 included, are
+    :func:`benchmarks.throughput.efficiency.run_efficiency`'s."""
     secs = (0.1 if quick else 1.5) if seconds is None else seconds
     note = progress or (lambda _m: None)
     rows = measure_cost_vs_n(QUICK_SCALING_N if quick else SCALING_N, (1, 64) if quick else SCALING_B,
@@ -166,12 +188,8 @@ def run_scaling(*, quick: bool = False, seconds: float | None = None,
     big = QUICK_SCALING_N[-1] if quick else REAL_TIME_N
     note(f"memory N={big}")
     rows.append(measure_memory(big))
-    for alg in ("static", "biobjective_ee"):
-        note(f"real time {alg} N={big}")
-        rows.append(measure_real_time(big, alg, seconds=2 * secs))
-        if not quick:
-            rows.append(measure_real_time_ceiling(big, alg, seconds=secs))
+    note(f"real time static N={big}")
+    rows.append(measure_real_time(big, "static", seconds=2 * secs))
     if not quick:
-        note("N = 1,000,000")
-        rows.append(measure_real_time(MILLION, "biobjective_ee", seconds=secs, min_ticks=3))
+        rows.append(measure_real_time_ceiling(big, "static", seconds=secs))
     return rows

@@ -24,7 +24,7 @@ def json_safe(value: Any) -> Any:
     return value
 
 
-def _num(v: float | None, unit: str = "") -> str:
+def format_number(v: float | None, unit: str = "") -> str:
     """3 significant digits (seconds >= 10: one decimal); "-" for None or a non-finite value."""
     if v is None or (isinstance(v, float) and not math.isfinite(v)):
         return "-"
@@ -33,10 +33,15 @@ def _num(v: float | None, unit: str = "") -> str:
     return f"{v:.3g}"
 
 
-def _notes(m: dict[str, Any]) -> str:
+def row_notes(m: dict[str, Any]) -> str:
+    """The notes column of one row (shared by the table and :mod:`benchmarks.throughput.markdown`)."""
     parts = []
     if m.get("available") is False:
         parts.append(f"unavailable ({m.get('reason', '')})")
+    for key in ("numerator", "denominator", "measured", "host"):
+        if isinstance(m.get(key), dict):
+            r = m[key]
+            parts.append(f"{key} {r['name']}: {format_number(r['rate'], r['unit'])} {r['unit']}")
     if "ticks" in m:
         parts.append(f"{m['ticks']} ticks")
     if "ns_per_robot_tick" in m:
@@ -63,30 +68,48 @@ def _notes(m: dict[str, Any]) -> str:
     return "; ".join(parts)
 
 
+COLUMNS = ("what", "B", "N", "rate", "unit", "wall s", "target", "met?", "notes")
+
+
+def row_cells(m: dict[str, Any], no: str = "NO") -> tuple[str, ...]:
+    """One row's :data:`COLUMNS` as text (the table's and :mod:`benchmarks.throughput.markdown`'s):
+    the target as ">= v" or "<= v", met? "yes" / ``no`` / "-", a row that was not measured with
+    rate "-"."""
+    target = "-" if m.get("target") is None else (
+        ("<= " if m.get("target_kind") == "max" else ">= ") + format_number(m["target"], m["unit"]))
+    met = "-" if m.get("met") is None else ("yes" if m["met"] else no)
+    b, n = ("-" if v is None else str(v) for v in (m.get("B"), m.get("N")))
+    rate = "-" if m.get("available") is False else format_number(m.get("rate"), m["unit"])
+    return (m["what"], b, n, rate, m["unit"], format_number(m.get("wall_s"), "s"), target, met, row_notes(m))
+
+
+def machine_line(mach: dict[str, Any]) -> str:
+    """The machine of a results dict in one line (cores, CPU, library versions, load, peak RSS)."""
+    return (f"machine: {mach['cores']} cores ({mach['processor']}), numba {mach['numba']} with "
+            f"{mach['numba_threads']} threads ({mach['numba_threading_layer']}), numpy {mach['numpy']}, "
+            f"pettingzoo {mach['pettingzoo']}, python {mach['python']}; load average before/after "
+            f"{mach['load_avg_before'][0]:.1f}/{mach['load_avg_1_5_15'][0]:.1f}"
+            + (f"; peak RSS {mach['peak_rss_gb']:.1f} GB" if "peak_rss_gb" in mach else "")
+            + (f"; {mach['date_utc']}" if "date_utc" in mach else ""))
+
+
+def host_line(mach: dict[str, Any]) -> str:
+    """The host probes before and after the run (``host_before``, ``host_after``) in one line."""
+    before, after = mach["host_before"], mach["host_after"]
+    return (f"host speed before/after (benchmarks.throughput.host_speed): python loop "
+            f"{before['python_ms']:.1f}/{after['python_ms']:.1f} ms, random read "
+            f"{before['read_ns']:.1f}/{after['read_ns']:.1f} ns")
+
+
 def format_table(results: dict[str, Any]) -> str:
     """The readable table of :func:`benchmarks.throughput.run_all` results."""
     from benchmarks.throughput.harness import HOST_CHANGE_WARN, speed_change
 
     mach = results["machine"]
-    head = (f"machine: {mach['cores']} cores ({mach['processor']}), numba {mach['numba']} with "
-            f"{mach['numba_threads']} threads ({mach['numba_threading_layer']}), numpy {mach['numpy']}, "
-            f"pettingzoo {mach['pettingzoo']}, python {mach['python']}; load average before/after "
-            f"{mach['load_avg_before'][0]:.1f}/{mach['load_avg_1_5_15'][0]:.1f}"
-            + (f"; peak RSS {mach['peak_rss_gb']:.1f} GB" if "peak_rss_gb" in mach else ""))
     before, after = mach.get("host_before"), mach.get("host_after")
-    if before and after:
-        head += (f"\nhost speed before/after (benchmarks.throughput.host_speed): python loop "
-                 f"{before['python_ms']:.1f}/{after['python_ms']:.1f} ms, random read "
-                 f"{before['read_ns']:.1f}/{after['read_ns']:.1f} ns")
-    cols = ("what", "B", "N", "rate", "unit", "wall s", "target", "met?", "notes")
-    rows = []
-    for m in results["measurements"]:
-        target = "-" if m["target"] is None else ("<= " if m["target_kind"] == "max" else ">= ") + _num(
-            m["target"], m["unit"])
-        met = "-" if m["met"] is None else ("yes" if m["met"] else "NO")
-        b, n = ("-" if v is None else str(v) for v in (m["B"], m["N"]))
-        rows.append((m["what"], b, n, _num(m["rate"], m["unit"]), m["unit"], _num(m["wall_s"], "s"),
-                     target, met, _notes(m)))
+    head = machine_line(mach) + (f"\n{host_line(mach)}" if before and after else "")
+    rows = [row_cells(m) for m in results["measurements"]]
+    cols = COLUMNS
     widths = [max([len(c), *(len(r[i]) for r in rows)]) for i, c in enumerate(cols)]  # rows may be none
     right = {1, 2, 3, 5}
 

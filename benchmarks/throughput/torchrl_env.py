@@ -1,4 +1,5 @@
-"""Throughput of the multi-agent env APIs (issue 10 targets), as dicts of figures.
+"""Throughput of the TorchRL side (issue 10 targets), as rows of
+:func:`benchmarks.throughput.harness.result_row`'s shape (``path="torchrl"``).
 
 - :func:`measure_native`: the native TorchRL env (``swarm_ta_env.torchrl.make_env``), random
   actions, robot-steps per wall second (target >= 1e6 at 256 envs x 20 robots);
@@ -6,108 +7,77 @@
   one ``env.step``;
 - :func:`measure_sync_decisions`: one decision per control loop in sync mode, the env's own
   ``ticks_per_step`` against TorchRL's ``FrameSkipTransform``;
-- :func:`measure_pettingzoo_env`: the PettingZoo ParallelEnv with its default (float32,
-  normalized) spaces, random actions (target >= 4e5 robot-steps/s with 20 robots);
-- :func:`measure_pettingzoo_wrapper`: the same env through TorchRL's ``PettingZooWrapper``.
+- :func:`measure_pettingzoo_wrapper`: the PettingZoo env through TorchRL's ``PettingZooWrapper``.
 
-Every result has ``name``, ``rate``, ``unit``, ``target``, ``met`` and the thread counts used
-(numba's and torch's: their OpenMP pools compete for the same cores, so one of each is often the
-fastest on a small or loaded machine). :func:`run_all` returns them all.
+:func:`torchrl_rate` is the one timed loop of a TorchRL env (``env.step`` or ``env.rollout``),
+also used for the peers (:mod:`benchmarks.throughput.peers`). Every row has the thread counts
+used (numba's and torch's: their OpenMP pools compete for the same cores, so one of each is
+often the fastest on a small or loaded machine) and ``windows``, the robot-steps/s of each
+timed window (the rate is the best one).
 """
 
 from __future__ import annotations
 
-import time
-from collections.abc import Iterator
-from contextlib import contextmanager
 from typing import Any
 
-import numpy as np
-
+from benchmarks.throughput.harness import best_rate, result_row
+from benchmarks.throughput.targets import TARGET_NATIVE
 from swarm_ta_env.config import check_choice, check_range
+from swarm_ta_env.sim.threaded.limit import thread_limit
 
-TARGET_NATIVE = 1e6  # robot-steps/s, 256 envs x 20 robots, random actions
-TARGET_PETTINGZOO = 4e5  # robot-steps/s, one env of 20 robots
-
-
-@contextmanager
-def threads(numba_threads: int | None, torch_threads: int | None) -> Iterator[dict[str, int]]:
-    """Run the block with numba's and torch's intra-op thread counts set (None: unchanged)."""
-    import numba
-    import torch
-
-    old = numba.get_num_threads(), torch.get_num_threads()
-    if numba_threads is not None:
-        check_range("numba_threads", numba_threads, 1, numba.config.NUMBA_NUM_THREADS, integer=True)
-        numba.set_num_threads(int(numba_threads))
-    if torch_threads is not None:
-        check_range("torch_threads", torch_threads, 1, integer=True)
-        torch.set_num_threads(int(torch_threads))
-    try:
-        yield {"numba_threads": numba.get_num_threads(), "torch_threads": torch.get_num_threads()}
-    finally:
-        numba.set_num_threads(old[0])
-        torch.set_num_threads(old[1])
+LOOPS = ("step", "rollout")
+ROLLOUT_STEPS = 100  # steps of one env.rollout call
 
 
-def _result(name: str, what: str, rate: float, unit: str, wall_s: float, target: float | None,
-            **extra: Any) -> dict[str, Any]:
-    met = None if target is None else bool(rate >= target)
-    return {"name": name, "what": what, "rate": float(rate), "unit": unit, "wall_s": float(wall_s),
-            "target": target, "met": met, **extra}
+def torchrl_rate(env: Any, loop: str, *, seconds: float, min_calls: int, repeats: int = 3) -> dict[str, Any]:
+    """Robot-steps per second of TorchRL env ``env`` (batch [B], agents in its one group of N)
+    with random actions from its action spec: ``loop="step"``, ``env.step(env.rand_action(td))``
+    by hand (resetting when any env is done), or ``"rollout"``, ``env.rollout(100,
+    break_when_any_done=False)`` (TorchRL's own loop, data stacked). The
+    :func:`~benchmarks.throughput.harness.best_rate` dict (``repeats`` windows) plus
+    ``robot_steps_per_s`` (best window) and ``robot_steps_per_call``."""
+    check_choice("loop", loop, LOOPS)
+    group = next(iter(env.group_map)) if hasattr(env, "group_map") else env.group
+    n_agents = env.full_action_spec[group, "action"].shape[-2]
+    n_envs = env.batch_size[0] if len(env.batch_size) else 1
+    per_call = (1 if loop == "step" else ROLLOUT_STEPS) * n_envs * n_agents
+    if loop == "step":
+        td = env.reset()
 
-
-def _timed(step, seconds: float, min_steps: int, repeats: int = 3) -> tuple[float, float, list[float]]:
-    """Call ``step`` in ``repeats`` windows of ``seconds / repeats`` (at least ``min_steps``
-    calls each); return (best calls per second, total wall seconds, every window's calls per
-    second). The best window is the least disturbed by other processes on a shared machine."""
-    step()  # warm-up (numba compiles on first use)
-    rates, total = [], 0.0
-    for _ in range(repeats):
-        n, t0 = 0, time.perf_counter()
-        while n < min_steps or time.perf_counter() - t0 < seconds / repeats:
-            step()
-            n += 1
-        wall = time.perf_counter() - t0
-        rates.append(n / wall)
-        total += wall
-    return max(rates), total, rates
+        def call() -> None:
+            nonlocal td
+            td = env.step(env.rand_action(td))["next"]
+            if bool(td["done"].any()):
+                td = env.reset()
+    else:
+        def call() -> None:
+            env.rollout(ROLLOUT_STEPS, break_when_any_done=False)
+    t = best_rate(call, seconds, min_calls, repeats)
+    return {**t, "robot_steps_per_s": t["calls_per_s"] * per_call, "robot_steps_per_call": per_call,
+            "robot_steps_windows": [r * per_call for r in t["windows"]]}
 
 
 def measure_native(num_envs: int = 256, n_robots: int = 20, *, loop: str = "step",
                    seconds: float = 2.0, min_steps: int = 5, numba_threads: int | None = None,
-                   torch_threads: int | None = None, **env_kwargs: Any) -> dict[str, Any]:
-    """Robot-steps per second of the native env with random actions drawn from its action spec.
-    ``loop="step"``: ``env.step(env.rand_step-like td)`` (the env alone); ``"rollout"``:
-    ``env.rollout(100, break_when_any_done=False)`` (TorchRL's own loop, data stacked)."""
-    check_choice("loop", loop, ("step", "rollout"))
+                   torch_threads: int | None = None, repeats: int = 3, **env_kwargs: Any) -> dict[str, Any]:
+    """Robot-steps per second of the native env with random actions (:func:`torchrl_rate`,
+    ``repeats`` windows of at least ``min_steps`` calls); ``env_kwargs`` go to ``make_env``.
+    Target :data:`TARGET_NATIVE` at 256 x 20, one tick per step."""
+    check_choice("loop", loop, LOOPS)
     check_range("seconds", seconds, 0)
     from swarm_ta_env.envs.torchrl import make_env
 
-    with threads(numba_threads, torch_threads) as used:
+    with thread_limit(numba_threads, torch_threads=torch_threads) as used:
         env = make_env(num_envs, n_robots, seed=0, **env_kwargs)
-        td = env.reset()
-        if loop == "step":
-            def step() -> None:
-                nonlocal td
-                td = env.step(env.rand_action(td))["next"]
-                if bool(td["done"].any()):
-                    td = env.reset()
-            steps_per_call = 1
-        else:
-            steps_per_call = 100
-
-            def step() -> None:
-                env.rollout(steps_per_call, break_when_any_done=False)
-        calls, wall, windows = _timed(step, seconds, min_steps)
-    per_call = steps_per_call * num_envs * n_robots
+        t = torchrl_rate(env, loop, seconds=seconds, min_calls=min_steps, repeats=repeats)
     ticks = env.ticks_per_step
     target = TARGET_NATIVE if (num_envs, n_robots, ticks) == (256, 20, 1) else None
-    return _result(f"native/{loop}/B{num_envs}/N{n_robots}/k{ticks}",
-                   f"native TorchRL env, random actions, env.{loop}", calls * per_call,
-                   "robot-steps/s", wall, target, B=num_envs, N=n_robots, ticks_per_step=ticks,
-                   robot_ticks_per_s=calls * per_call * ticks,
-                   windows=[r * per_call for r in windows], **used)
+    return result_row(f"native/{loop}/B{num_envs}/N{n_robots}/k{ticks}",
+                      f"native TorchRL env, random actions, env.{loop}", path="torchrl", B=num_envs,
+                      N=n_robots, rate=t["robot_steps_per_s"], unit="robot-steps/s", wall_s=t["wall_s"],
+                      cpu_s=t["cpu_s"], target=target, ticks_per_step=ticks,
+                      robot_ticks_per_s=t["robot_steps_per_s"] * ticks, windows=t["robot_steps_windows"],
+                      **used)
 
 
 def measure_action_guard(num_envs: int = 256, n_robots: int = 20, *, seconds: float = 2.0,
@@ -122,7 +92,7 @@ def measure_action_guard(num_envs: int = 256, n_robots: int = 20, *, seconds: fl
     from swarm_ta_env.envs.contract import check_finite_actions
     from swarm_ta_env.envs.torchrl import make_env
 
-    with threads(numba_threads, torch_threads) as used:
+    with thread_limit(numba_threads, torch_threads=torch_threads) as used:
         env = make_env(num_envs, n_robots, seed=0)
         key = (env.group, "action")
         td = env.reset()
@@ -136,13 +106,15 @@ def measure_action_guard(num_envs: int = 256, n_robots: int = 20, *, seconds: fl
             td = env.step(td)["next"]
             if bool(td["done"].any()):
                 td = env.reset()
-        steps, wall_step, _ = _timed(step, seconds / 2, 5)
+        steps = best_rate(step, seconds / 2, 5)
         actions = pool[0].numpy()
-        guards, wall_guard, _ = _timed(lambda: check_finite_actions(actions), seconds / 2, 100)
-    return _result(f"native/action-guard/B{num_envs}/N{n_robots}",
-                   "native TorchRL env: non-finite action guard / env.step", steps / guards,
-                   "x step time", wall_step + wall_guard, None, B=num_envs, N=n_robots,
-                   guard_us=1e6 / guards, step_us=1e6 / steps, **used)
+        guards = best_rate(lambda: check_finite_actions(actions), seconds / 2, 100)
+    return result_row(f"native/action-guard/B{num_envs}/N{n_robots}",
+                      "native TorchRL env: non-finite action guard / env.step", path="torchrl",
+                      B=num_envs, N=n_robots, rate=steps["calls_per_s"] / guards["calls_per_s"],
+                      unit="x step time", wall_s=steps["wall_s"] + guards["wall_s"],
+                      cpu_s=steps["cpu_s"] + guards["cpu_s"], guard_us=1e6 / guards["calls_per_s"],
+                      step_us=1e6 / steps["calls_per_s"], **used)
 
 
 def measure_sync_decisions(num_envs: int = 256, n_robots: int = 20, *, seconds: float = 2.0,
@@ -155,99 +127,36 @@ def measure_sync_decisions(num_envs: int = 256, n_robots: int = 20, *, seconds: 
     from swarm_ta_env.envs.torchrl import make_env
 
     out = []
-    with threads(numba_threads, torch_threads) as used:
+    with thread_limit(numba_threads, torch_threads=torch_threads) as used:
         for how in ("ticks_per_step", "frame_skip"):
             if how == "ticks_per_step":
                 env = make_env(num_envs, n_robots, seed=0, control="sync", ticks_per_step=10)
             else:
                 env = TransformedEnv(make_env(num_envs, n_robots, seed=0, control="sync"),
                                      FrameSkipTransform(10))
-            td = env.reset()
-
-            def step(env=env) -> None:
-                nonlocal td
-                td = env.step(env.rand_action(td))["next"]
-                if bool(td["done"].any()):
-                    td = env.reset()
-            calls, wall, windows = _timed(step, seconds, 3)
-            per_call = num_envs * n_robots
-            out.append(_result(f"native/sync-decisions/{how}/B{num_envs}/N{n_robots}",
-                               f"sync mode, one decision per loop via {how}", calls * per_call,
-                               "robot-decisions/s", wall, None, B=num_envs, N=n_robots,
-                               windows=[r * per_call for r in windows], **used))
+            t = torchrl_rate(env, "step", seconds=seconds, min_calls=3)
+            out.append(result_row(f"native/sync-decisions/{how}/B{num_envs}/N{n_robots}",
+                                  f"sync mode, one decision per loop via {how}", path="torchrl",
+                                  B=num_envs, N=n_robots, rate=t["robot_steps_per_s"],
+                                  unit="robot-decisions/s", wall_s=t["wall_s"], cpu_s=t["cpu_s"],
+                                  windows=t["robot_steps_windows"], **used))
     return out
-
-
-def measure_pettingzoo_env(n_robots: int = 20, *, seconds: float = 2.0, min_steps: int = 10,
-                           numba_threads: int | None = None, **env_kwargs: Any) -> dict[str, Any]:
-    """Robot-steps per second of one ``swarm_task_allocation_v0.parallel_env`` (default float32,
-    normalized spaces unless ``env_kwargs`` says otherwise), uniform random actions in the space
-    (pre-drawn, so the figure is the env's cost, not the sampler's)."""
-    from swarm_ta_env import swarm_task_allocation_v0 as zoo
-
-    with threads(numba_threads, None) as used:
-        env = zoo.parallel_env(n_robots=n_robots, **env_kwargs)
-        agents = list(env.possible_agents)
-        space = env.action_space(agents[0])
-        rng = np.random.default_rng(0)
-        pool = [dict(zip(agents, rng.uniform(space.low, space.high, size=(n_robots, 3)).astype(space.dtype),
-                         strict=True)) for _ in range(64)]
-        env.reset(seed=0)
-        k = 0
-
-        def step() -> None:
-            nonlocal k
-            if not env.agents:
-                env.reset()
-            env.step(pool[k % 64])
-            k += 1
-        calls, wall, windows = _timed(step, seconds, min_steps)
-    return _result(f"pettingzoo-env/N{n_robots}", "PettingZoo parallel_env, random actions",
-                   calls * n_robots, "robot-steps/s", wall,
-                   TARGET_PETTINGZOO if n_robots == 20 else None, N=n_robots,
-                   windows=[r * n_robots for r in windows], numba_threads=used["numba_threads"])
 
 
 def measure_pettingzoo_wrapper(n_robots: int = 20, *, seconds: float = 2.0, min_steps: int = 5,
                                numba_threads: int | None = None,
                                torch_threads: int | None = None) -> dict[str, Any]:
     """Robot-steps per second of the PettingZoo env through TorchRL's ``PettingZooWrapper``
-    (``return_state=True``), random actions from its spec; for comparison with the native env."""
+    (``return_state=True``), random actions from its spec (:func:`torchrl_rate`'s step loop);
+    for comparison with the native env."""
     from torchrl.envs.libs.pettingzoo import PettingZooWrapper
 
     from swarm_ta_env import swarm_task_allocation_v0 as zoo
 
-    with threads(numba_threads, torch_threads) as used:
+    with thread_limit(numba_threads, torch_threads=torch_threads) as used:
         env = PettingZooWrapper(env=zoo.parallel_env(n_robots=n_robots), return_state=True,
                                 categorical_actions=False, seed=0)
-        td = env.reset()
-
-        def step() -> None:
-            nonlocal td
-            td = env.step(env.rand_action(td))["next"]
-            if bool(td["done"].any()):
-                td = env.reset()
-        calls, wall, windows = _timed(step, seconds, min_steps)
-    return _result(f"pettingzoo-wrapper/N{n_robots}", "TorchRL PettingZooWrapper, random actions",
-                   calls * n_robots, "robot-steps/s", wall, None, N=n_robots,
-                   windows=[r * n_robots for r in windows], **used)
-
-
-def run_all(*, seconds: float = 2.0) -> list[dict[str, Any]]:
-    """Every figure above: the native env with (1, 1) and (default) thread counts, step and
-    rollout loops; sync decisions; the PettingZoo env; the wrapper."""
-    out = []
-    for nt, tt in ((1, 1), (None, None)):
-        for loop in ("step", "rollout"):
-            out.append(measure_native(loop=loop, seconds=seconds, numba_threads=nt, torch_threads=tt))
-    out.append(measure_action_guard(seconds=seconds, numba_threads=1, torch_threads=1))
-    out += measure_sync_decisions(seconds=seconds, numba_threads=1, torch_threads=1)
-    out.append(measure_pettingzoo_env(seconds=seconds, numba_threads=1))
-    out.append(measure_pettingzoo_wrapper(seconds=seconds, numba_threads=1, torch_threads=1))
-    return out
-
-
-if __name__ == "__main__":  # python -m benchmarks.throughput.envs
-    for r in run_all():
-        flag = "" if r["met"] is None else ("  (target met)" if r["met"] else "  (target MISSED)")
-        print(f"{r['name']:<48} {r['rate']:>10.3g} {r['unit']}{flag}")
+        t = torchrl_rate(env, "step", seconds=seconds, min_calls=min_steps)
+    return result_row(f"pettingzoo-wrapper/N{n_robots}", "TorchRL PettingZooWrapper, random actions",
+                      path="torchrl", B=1, N=n_robots, rate=t["robot_steps_per_s"], unit="robot-steps/s",
+                      wall_s=t["wall_s"], cpu_s=t["cpu_s"], windows=t["robot_steps_windows"], **used)

@@ -18,7 +18,9 @@ from typing import Any
 import numba
 import torch
 
+from benchmarks.throughput.targets import TARGET_MAPPO_TRANSITIONS
 from swarm_ta_env.config import WorldConfig, check_range
+from swarm_ta_env.sim.threaded.limit import thread_limit
 
 
 def measure_mappo_throughput(n_envs: int = 64, rollout_steps: int = 50, iterations: int = 3,
@@ -28,8 +30,6 @@ def measure_mappo_throughput(n_envs: int = 64, rollout_steps: int = 50, iteratio
     """Robot transitions per second of MAPPO training, rollout and env (see module docstring);
     ``threads`` torch and numba threads (1 by default: their OpenMP pools contend otherwise)."""
     check_range("iterations", iterations, 2, integer=True)
-    from agents.learned.marl.train import thread_limit
-
     with thread_limit(threads):
         return _measure(n_envs, rollout_steps, iterations, epochs, minibatch_frames, algo, messages,
                         backend, seed, threads)
@@ -67,7 +67,7 @@ def _measure(n_envs: int, rollout_steps: int, iterations: int, epochs: int, mini
     steps = n_envs * rollout_steps * n
     return {"algo": algo, "backend": res.checkpoint["backend"], "n_envs": n_envs, "n_robots": int(n),
             "rollout_steps": rollout_steps, "epochs": epochs, "minibatch_frames": minibatch_frames,
-            "train_transitions_per_s": train_rate, "target_train_transitions_per_s": 5e4,
+            "train_transitions_per_s": train_rate, "target_train_transitions_per_s": TARGET_MAPPO_TRANSITIONS,
             "rollout_transitions_per_s": steps / rollout,
             "env_transitions_per_s": steps / bare, "torch_threads": torch.get_num_threads(),
             "numba_threads": numba.get_num_threads(), "cpus_visible": os.cpu_count(),

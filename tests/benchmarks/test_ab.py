@@ -43,12 +43,12 @@ def test_export_revision_copies_both_packages_renamed(tmp_path) -> None:
     head = subprocess.run(["git", "-C", str(ab.REPO), "rev-parse", "HEAD"], capture_output=True,
                           text=True, check=True).stdout.strip()
     assert suffix == head[:12] and root == tmp_path / suffix
-    engine = (root / f"swarm_ta_env_{suffix}" / "engine.py").read_text()
+    engine = (root / f"swarm_ta_env_{suffix}" / "sim" / "engine.py").read_text()
     assert f"from swarm_ta_env_{suffix}." in engine
     assert "from swarm_ta_env." not in engine and "import swarm_ta_env\n" not in engine
     assert (root / f"agents_{suffix}" / "registry.py").exists()
     # a second export reuses the copy (and the numba cache beside it)
-    marker = root / f"swarm_ta_env_{suffix}" / "engine.py"
+    marker = root / f"swarm_ta_env_{suffix}" / "sim" / "engine.py"
     marker.write_text(engine + "# touched\n")
     assert ab.export_revision(head, cache=tmp_path) == (root, suffix)
     assert marker.read_text().endswith("# touched\n")

@@ -9,6 +9,7 @@ from __future__ import annotations
 import json
 import re
 
+import numpy as np
 import pytest
 
 from benchmarks import throughput as T
@@ -75,14 +76,13 @@ def test_policy_cost_compares_against_the_static_policy_on_each_path() -> None:
         assert ee["policy_fraction"] == pytest.approx(1.0 - ee["rate"] / base["rate"])
 
 
-def test_pettingzoo_counts_agent_steps() -> None:
-    r = T.measure_pettingzoo(4, actions="random", seconds=0.0, min_steps=6)
-    if not r["available"]:
-        pytest.skip(f"PettingZoo env not importable: {r['reason']}")
-    assert r["steps"] == 6 and r["agent_steps"] == 24
-    assert r["rate"] == pytest.approx(24 / r["wall_s"]) and r["unit"] == "agent-steps/s"
-    with pytest.raises(ValueError, match="actions"):
-        T.measure_pettingzoo(4, actions="greedy")
+def test_pettingzoo_counts_robot_steps_and_its_target_is_for_20_robots_default_spaces() -> None:
+    r = T.measure_pettingzoo(4, seconds=0.0, min_steps=6)
+    assert r["steps"] == 3 * 6  # three windows of exactly min_steps steps with seconds = 0
+    assert r["rate"] == pytest.approx(max(r["windows"])) and r["unit"] == "robot-steps/s"
+    assert r["target"] is None
+    assert T.measure_pettingzoo(20, seconds=0.0, min_steps=2)["target"] == T.TARGET_PETTINGZOO
+    assert T.measure_pettingzoo(20, seconds=0.0, min_steps=2, dtype=np.float64)["target"] is None
 
 
 def test_reproduction_episode_count_matches_spec_section_7() -> None:
@@ -120,14 +120,22 @@ def test_cli_quick_json_prints_exactly_one_strict_json_object(capsys: pytest.Cap
         assert key in data["machine"]
     assert data["settings"]["quick"] is True
     names = {m["name"] for m in data["measurements"]}
-    assert {"engine/static/B1/N20", "fused/static/B64/N200", "pettingzoo/static/N20",
-            "reproduction_estimate"} <= names
+    assert {"engine/static/B1/N20", "fused/static/B64/N200", "pettingzoo/N20", "reproduction_estimate",
+            "reproduction_estimate/scaled", "efficiency/biobjective_ee/N2000",
+            "efficiency/biobjective_ee/N20000", "fused_over_numpy/static/N2000",
+            "peer/pettingzoo_textbook_over_ours/N20"} <= names
+    assert "efficiency/biobjective_ee/N1000000" not in names  # never in --quick
+    assert all(m["topic"] in T.TOPICS for m in data["measurements"])
     for m in data["measurements"]:
         assert set(MEASUREMENT_KEYS) <= set(m), m["name"]
         if m.get("available", True):
             assert m["rate"] > 0, m["name"]
         if "robot_ticks" in m:
             assert m["robot_ticks"] == m["B"] * m["N"] * m["ticks"]
+        if m["unit"] == "ratio" and m.get("available", True):  # self-explaining: the two rates
+            num, den = m["numerator"], m["denominator"]
+            assert {"name", "rate", "unit"} <= set(num) and {"name", "rate", "unit"} <= set(den)
+            assert m["rate"] == pytest.approx(num["rate"] / den["rate"]), m["name"]
 
 
 def test_table_has_one_row_per_measurement_with_target_verdicts() -> None:

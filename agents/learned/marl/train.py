@@ -24,13 +24,10 @@ iteration) and timings.
 from __future__ import annotations
 
 import time
-from collections.abc import Iterator
-from contextlib import contextmanager
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
 from typing import Any
 
-import numba
 import numpy as np
 import torch
 from tensordict.nn import TensorDictSequential
@@ -54,6 +51,7 @@ from agents.learned.marl.networks import (
 from swarm_ta_env.config import WorldConfig, check_choice, check_range
 from swarm_ta_env.envs.rewards import check_reward_mode
 from swarm_ta_env.scenarios import make_scenario
+from swarm_ta_env.sim.threaded.limit import thread_limit  # re-exported: trainers import it from here
 
 FORMAT = "swarm_ta_torchrl"
 FORMAT_VERSION = 1
@@ -138,25 +136,6 @@ def train_marl(algo: str = "mappo", scenario: Any = "scenario1", w: float = 0.5,
     with thread_limit(threads):
         return _train(algo, scenario, w, out, ppo, seed, features, hidden, landscapes, world, backend,
                       progress, check_reward_mode(reward), bool(share_params))
-
-
-@contextmanager
-def thread_limit(threads: int | None = 1) -> Iterator[None]:
-    """Run the block on ``threads`` torch and numba threads (None: leave them), then restore.
-    torch's and numba's OpenMP pools spin-wait for work; on 2 cores a tick loop that calls both
-    (a network per tick, a parallel kernel per tick) runs up to 10x slower with 2 + 2 threads."""
-    if threads is None:
-        yield
-        return
-    check_range("threads", threads, 1, integer=True)
-    old = torch.get_num_threads(), numba.get_num_threads()
-    torch.set_num_threads(threads)
-    numba.set_num_threads(min(threads, numba.config.NUMBA_NUM_THREADS))
-    try:
-        yield
-    finally:
-        torch.set_num_threads(old[0])
-        numba.set_num_threads(old[1])
 
 
 def _train(algo: str, scenario: Any, w: float, out: str | Path | None, ppo: PPOSettings | None,
