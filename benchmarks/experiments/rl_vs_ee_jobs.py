@@ -73,7 +73,7 @@ def train_job(
     name: str, v: Variant, cell: tuple[str, float] | None, budget: Budget, models: str, retrain: bool
 ) -> tuple[str, str, dict[str, Any]]:
     """Train (or reuse) one model; returns (name, model path, training summary)."""
-    from agents.learned.marl.train import thread_limit
+    from swarm_ta_env.sim.threaded.limit import thread_limit
 
     with thread_limit(1):
         if v.trainer == "marl":
@@ -251,12 +251,12 @@ def eval_job(
 ) -> list[dict[str, Any]]:
     """Test one policy on one cell through the common loop (async, ``seeds`` runs); one row per
     run with the metrics, the two-group flag and the share of robots near each peak of f."""
-    from agents.learned.marl.train import thread_limit
     from agents.loop import run_episodes
     from benchmarks.experiments import rl_vs_ee_marl_report as R
     from swarm_ta_env.config import WorldConfig
     from swarm_ta_env.pareto.unilateral import f_peaks
     from swarm_ta_env.sim.metrics import two_groups
+    from swarm_ta_env.sim.threaded.limit import thread_limit
 
     with thread_limit(1):
         res = run_episodes(

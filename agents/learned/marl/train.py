@@ -51,7 +51,7 @@ from agents.learned.marl.networks import (
 from swarm_ta_env.config import WorldConfig, check_choice, check_range
 from swarm_ta_env.envs.rewards import check_reward_mode
 from swarm_ta_env.scenarios import make_scenario
-from swarm_ta_env.sim.threaded.limit import thread_limit  # re-exported: trainers import it from here
+from swarm_ta_env.sim.threaded.limit import thread_limit
 
 FORMAT = "swarm_ta_torchrl"
 FORMAT_VERSION = 1

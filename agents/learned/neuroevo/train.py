@@ -177,7 +177,7 @@ def train_cmaes(scenario: str | Scenario = "scenario1", w: float = 0.5, *, code:
     if budget_transitions < per_generation:
         raise ValueError(f"budget_transitions must be at least one generation, popsize x episodes x N x "
                          f"loops per robot = {per_generation:.0f}, got {budget_transitions}")
-    from agents.learned.marl.train import thread_limit
+    from swarm_ta_env.sim.threaded.limit import thread_limit
 
     with thread_limit(threads):
         return _train(scen, float(w), network, int(budget_transitions), int(popsize),
