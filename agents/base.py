@@ -5,6 +5,11 @@ tick with a :class:`LoopView` of the robots whose control loop fires. It returns
 genome x (in [0, 1]), message sign y (+1 / -1) and rho of every robot as float64[B, N]
 arrays; the engine reads only the firing entries. Per-robot internal state (x', Pi', ...)
 lives in the policy's own [B, N] arrays.
+
+A policy whose decisions are compiled code can also run inside the fused kernel (the whole
+episode in one compiled call, :func:`agents.loop.run_episodes`): it says so by returning its
+compiled record from :meth:`Policy.compiled` (the default, None, keeps it on the tick-by-tick
+path).
 """
 
 from __future__ import annotations
@@ -12,8 +17,14 @@ from __future__ import annotations
 from abc import ABC, abstractmethod
 from collections.abc import Sequence
 from dataclasses import dataclass
+from typing import TypeAlias
 
 import numpy as np
+
+CompiledPolicy: TypeAlias = tuple
+"""A compiled policy record: an instance of a NamedTuple class registered with
+:func:`swarm_ta_env.sim.ticks.register_policy` (batch form, leading axis B), what
+:meth:`swarm_ta_env.SwarmEngine.run` takes."""
 
 
 @dataclass(frozen=True)
@@ -42,7 +53,8 @@ class LoopView:
 
 
 class Policy(ABC):
-    """Base class of every controller. Subclasses set ``name`` and implement the two methods."""
+    """Base class of every controller. Subclasses set ``name`` and implement :meth:`reset` and
+    :meth:`act`; one whose decisions are compiled also implements :meth:`compiled`."""
 
     name: str = "policy"
 
@@ -53,3 +65,12 @@ class Policy(ABC):
     @abstractmethod
     def act(self, view: LoopView) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """New (x, y, rho), float64[B, N] each, for the firing robots of ``view``."""
+
+    def compiled(self) -> CompiledPolicy | None:
+        """This policy as a compiled policy record (:data:`CompiledPolicy`) for the batch of its
+        last :meth:`reset`, holding views of its arrays (running it advances this policy's
+        state), or None (the default): the policy has no compiled form and runs by :meth:`act`.
+        With a record and a compiled landscape, :func:`agents.loop.run_episodes` runs the whole
+        episode in the fused kernel; its results must equal :meth:`act`'s tick by tick. Called
+        once before the first reset (to choose the path) and after every reset."""
+        return None

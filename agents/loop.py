@@ -1,13 +1,14 @@
 """The one common loop: run any policy for a list of seeds, one metrics row per run.
 
 Three paths, chosen by ``path``; all give identical numbers for the same seeds (tested):
-- ``"fused"``: rule-based policy on a compiled scenario; the whole episode runs inside one
-  parallel compiled kernel that calls the same per-environment engine and policy functions
+- ``"fused"``: a policy with a compiled form (:meth:`agents.base.Policy.compiled` is not None:
+  the rule-based ones, or a plug-in's) on a compiled scenario; the whole episode runs inside
+  one parallel compiled kernel that calls the same per-environment engine and policy functions
   (the fast path, used by the benchmark runner);
 - ``"engine"``: tick by tick on the batched :class:`SwarmEngine`, any :class:`Policy`;
 - ``"pettingzoo"``: one environment at a time through ``swarm_task_allocation_v0``, the
   policy reading only the PettingZoo observations.
-``"auto"`` picks fused when it can, else engine.
+``"auto"`` picks fused when it can, else engine; :attr:`EpisodeResults.path` says which ran.
 """
 
 from __future__ import annotations
@@ -21,7 +22,6 @@ import numpy as np
 
 from agents.base import LoopView, Policy
 from agents.registry import make_policy
-from agents.rule_based import RuleBasedPolicy
 from swarm_ta_env.config import WorldConfig, check_choice, check_range
 from swarm_ta_env.scenarios import Scenario, make_scenario
 from swarm_ta_env.sim.engine import SwarmEngine
@@ -31,12 +31,16 @@ PATHS = ("auto", "fused", "engine", "pettingzoo")
 SUMMARY_METRICS = (*METRIC_NAMES, "optimality_gap")
 
 
-def run_fused(engine: SwarmEngine, policy: RuleBasedPolicy, until: int | None = None) -> None:
+def run_fused(engine: SwarmEngine, policy: Policy, until: int | None = None) -> None:
     """Run a reset engine and policy up to tick ``until`` (default: the episode's end) in one
-    compiled kernel (:meth:`SwarmEngine.run`)."""
+    compiled kernel (:meth:`SwarmEngine.run` of ``policy.compiled()``)."""
     if not engine.compiled:
         raise ValueError("the fused path needs a scenario whose f and g are GaussianMixture objects")
-    engine.run(policy.compiled(), until)
+    record = policy.compiled()
+    if record is None:
+        raise ValueError(f"the fused path needs a policy with a compiled form; {policy.name!r} has "
+                         "none (its compiled() is None)")
+    engine.run(record, until)
 
 
 def run_engine(engine: SwarmEngine, policy: Policy) -> None:
@@ -55,7 +59,8 @@ class EpisodeResults:
     metrics: name -> float64[n_runs] (SPEC section 5 metrics and diagnostics);
     series: float64[n_runs, 4, T] of F, L, G, xbar per tick (when recorded);
     genomes: float64[n_runs, T, N] trajectories (when recorded);
-    final_genomes: float64[n_runs, N], every genome at the end of each run (when asked for).
+    final_genomes: float64[n_runs, N], every genome at the end of each run (when asked for);
+    path: the loop path that ran (``"fused"``, ``"engine"`` or ``"pettingzoo"``).
     """
 
     config: dict[str, Any]
@@ -65,6 +70,7 @@ class EpisodeResults:
     genomes: np.ndarray | None = None
     times_s: np.ndarray = field(default_factory=lambda: np.zeros(0))
     final_genomes: np.ndarray | None = None
+    path: str = ""
 
     def rows(self) -> list[dict[str, Any]]:
         """One dict per run: seed, every metric, every config field."""
@@ -136,11 +142,12 @@ def run_episodes(algorithm: str | Policy, scenario: str | Scenario = "scenario1"
     scen = make_scenario(scenario)
     seed_list = _seed_list(seeds, seed_offset)
     policy = make_policy(algorithm, **(policy_kwargs or {}))
-    fusable = isinstance(policy, RuleBasedPolicy) and scen.compiled
+    fusable = scen.compiled and policy.compiled() is not None
     if path == "auto":
         path = "fused" if fusable else "engine"
     if path == "fused" and not fusable:
-        raise ValueError("path 'fused' needs a rule-based policy and a GaussianMixture scenario")
+        raise ValueError("path 'fused' needs a policy with a compiled form (Policy.compiled() not "
+                         "None) and a GaussianMixture scenario")
     chunks = [seed_list[i:i + batch_size] for i in range(0, len(seed_list), batch_size)]
     if path == "pettingzoo":
         chunks = [[s] for s in seed_list]
@@ -162,7 +169,7 @@ def run_episodes(algorithm: str | Policy, scenario: str | Scenario = "scenario1"
             engine.reset(chunk)
             policy.reset(engine.n_envs, engine.n_robots, chunk)
             if path == "fused":
-                run_fused(engine, policy)  # type: ignore[arg-type]
+                run_fused(engine, policy)
             else:
                 run_engine(engine, policy)
         parts.append((engine.episode_metrics(),
@@ -181,7 +188,7 @@ def run_episodes(algorithm: str | Policy, scenario: str | Scenario = "scenario1"
         series=np.concatenate([p[1] for p in parts]) if record_series else None,
         genomes=np.concatenate([p[2] for p in parts]) if record_genomes else None,
         times_s=np.arange(world.n_ticks + 1) * world.dt_s,
-        final_genomes=np.concatenate(finals) if final_genomes else None)
+        final_genomes=np.concatenate(finals) if final_genomes else None, path=path)
 
 
 def _add_optimality_gap(metrics: dict[str, np.ndarray], scen: Scenario, w: float, n: int) -> None:

@@ -19,7 +19,9 @@ Policy random draws (the policy's own stream, one word each), per firing robot i
 order: one per mutation (Alg. 1-3; Alg. 4 state 0), one per random candidate choice
 (Alg. 4 state 1 with a non-empty candidate set, ``biobjective_choice="uniform"``), one per
 new genome of ``random``. Other readings of the pseudo-code, for ablations, are the named
-options of :data:`OPTIONS` (the first value of each is the SPEC's and the default).
+options declared in :data:`agents.rule_params.OPTION_SPECS` (the first reading of each is the
+SPEC's and the default), which act_env reads as the named fields of
+:class:`agents.rule_params.RuleParams`.
 """
 
 from __future__ import annotations
@@ -33,6 +35,18 @@ import numpy as np
 from numba import njit, prange
 
 from agents.base import LoopView, Policy
+from agents.rule_params import (
+    CHOICE_NEAREST,
+    CHOICE_UNIFORM,
+    DIST_ABS,
+    DIST_SQUARED,
+    OPTIONS,
+    TIE_FIRST,
+    TIE_OWN,
+    rule_params,
+    rule_params_of,
+    rule_params_row,
+)
 from swarm_ta_env.config import check_choice, check_range
 from swarm_ta_env.sim import layout as L
 from swarm_ta_env.sim.rng import randint, seed_states, truncated_normal, uniform_open
@@ -76,27 +90,6 @@ PS_PIPRIME = 1  # Pi'_n
 PS_STATE = 2  # state_n of Alg. 4 (0 or 1)
 PS_PIMEAN_PRIME = 3  # Pi'_mean of Alg. 4
 N_PS = 4
-# parameters prm[...]
-PR_CODE, PR_SIGMA, PR_CLIP, PR_AFFINITY = 0, 1, 2, 3
-# readings of the paper's pseudo-code beyond SPEC section 4 (ablations; the first is the SPEC's)
-PR_AFF_DIST, PR_AFF_COND, PR_BI_CHOICE, PR_BI_FLIP, PR_TIE = 4, 5, 6, 7, 8
-N_PR = 9
-OPTIONS: dict[str, tuple[str, ...]] = {
-    # Alg. 3 line 7 "Pi_m * exp(- x_n - x_m)": |x_n - x_m| / s, ((x_n - x_m) / s)^2, or the
-    # literal (x_n + x_m) / s
-    "affinity_distance": ("abs", "squared", "literal"),
-    # Alg. 3 line 6: copy when the raw max Pi_m beats Pi_n, or when the biased max beats Pi_n
-    # biased the same way (factor 1 for abs / squared)
-    "affinity_condition": ("raw", "biased"),
-    # Alg. 4 line 38: uniform over the candidates (one draw), the candidate genome nearest to
-    # x_n, or the candidate with the highest Pi_m (no draw; first slot on ties)
-    "biobjective_choice": ("uniform", "nearest", "best"),
-    # Alg. 4 lines 29-30: flip y_n when Delta_fitness < 0 and y_n = y_Mode ("on"), or never
-    "biobjective_flip": ("on", "off"),
-    # Alg. 4 line 22: a y_Mode tie goes to the robot's own y_n, to the first inbox slot's y
-    # (own y_n with an empty inbox), or to -1 (the lowest value)
-    "mode_tie": ("own", "first", "lowest"),
-}
 
 
 @njit(cache=True, _nrt=False)
@@ -131,15 +124,17 @@ def _prefetch_robot(j, x, pi, y, inbox_n, inbox, ps):
 
 
 @njit(cache=True, _nrt=False)
-def act_env(prm: np.ndarray, fires: np.ndarray, x: np.ndarray, pi: np.ndarray, y: np.ndarray,
+def act_env(row: np.ndarray, fires: np.ndarray, x: np.ndarray, pi: np.ndarray, y: np.ndarray,
             rho: np.ndarray, inbox_n: np.ndarray, inbox: np.ndarray, ps: np.ndarray,
             rng: np.ndarray, out_x: np.ndarray, out_y: np.ndarray, out_rho: np.ndarray) -> None:
     """Decide (x, y, rho) for the firing robots of one environment (arrays over its N robots;
-    ``inbox`` is float64[N, C, 4] of (x, Pi, y, rho))."""
-    code = int(prm[PR_CODE])
-    sigma = prm[PR_SIGMA]
-    clip = prm[PR_CLIP] != 0.0
-    scale = prm[PR_AFFINITY]
+    ``inbox`` is float64[N, C, 4] of (x, Pi, y, rho); ``row``: the policy's settings, a row of
+    :class:`agents.rule_params.RuleParams`)."""
+    prm = rule_params_of(row)
+    code = prm.code
+    sigma = prm.sigma
+    clip = prm.clip
+    scale = prm.affinity_scale
     n = x.shape[0]
     # robots scanned ahead for hints (n: none), firing robots hinted, firing robots decided
     ahead, hinted, done = (0 if n >= _PREFETCH_MIN_N else n), 0, 0
@@ -180,10 +175,10 @@ def act_env(prm: np.ndarray, fires: np.ndarray, x: np.ndarray, pi: np.ndarray, y
 
 @njit(cache=True, _nrt=False)
 def _affinity(dist: int, scale: float, xn: float, xm: float) -> float:
-    """The affinity factor of Alg. 3 line 7 under reading ``dist`` (see OPTIONS)."""
-    if dist == 0:
+    """The affinity factor of Alg. 3 line 7 under reading ``dist`` (DIST_ABS ...)."""
+    if dist == DIST_ABS:
         return math.exp(-abs(xn - xm) / scale)
-    if dist == 1:
+    if dist == DIST_SQUARED:
         return math.exp(-((xn - xm) / scale) ** 2)
     return math.exp(-(xn + xm) / scale)
 
@@ -191,8 +186,8 @@ def _affinity(dist: int, scale: float, xn: float, xm: float) -> float:
 @njit(cache=True, _nrt=False)
 def _affinity_centre(prm, scale, i, x, pi, inbox, m, raw_best):
     """Alg. 3 lines 6-8: the genome robot ``i`` mutates around (its own if it copies nobody)."""
-    dist = int(prm[PR_AFF_DIST])
-    biased = prm[PR_AFF_COND] != 0.0
+    dist = prm.affinity_distance
+    biased = prm.affinity_biased
     if not biased and inbox[i, raw_best, L.M_PI] <= pi[i]:
         return x[i]
     best = 0
@@ -229,9 +224,9 @@ def _biobjective_env(prm, i, sigma, clip, x, pi, y, inbox_n, inbox, ps, rng, out
         else:
             minus += 1
         total_pi += inbox[i, s, L.M_PI]
-    tie = int(prm[PR_TIE])
-    y_tie = yi if tie == 0 or (tie == 1 and m == 0) else (
-        (1.0 if inbox[i, 0, L.M_Y] > 0.0 else -1.0) if tie == 1 else -1.0)
+    tie = prm.mode_tie
+    y_tie = yi if tie == TIE_OWN or (tie == TIE_FIRST and m == 0) else (
+        (1.0 if inbox[i, 0, L.M_Y] > 0.0 else -1.0) if tie == TIE_FIRST else -1.0)
     y_mode = 1.0 if plus > minus else (-1.0 if minus > plus else y_tie)
     pi_mean = total_pi / (m + 1)
     prev = ps[PS_PIMEAN_PRIME, i]
@@ -245,29 +240,29 @@ def _biobjective_env(prm, i, sigma, clip, x, pi, y, inbox_n, inbox, ps, rng, out
                 best = s
         if inbox[i, best, L.M_RHO] > rho_i:
             yi = 1.0 if inbox[i, best, L.M_Y] > 0.0 else -1.0
-    if prm[PR_BI_FLIP] == 0.0 and delta < 0.0 and yi == y_mode:
+    if not prm.biobjective_no_flip and delta < 0.0 and yi == y_mode:
         yi = -yi
     k = 0
     for s in range(m):
         xm = inbox[i, s, L.M_X]
         if (yi < 0.0 and xm < x[i]) or (yi > 0.0 and xm > x[i]):
             k += 1
-    choice = int(prm[PR_BI_CHOICE])
+    choice = prm.biobjective_choice
     if k > 0:
         ps[PS_XPRIME, i] = x[i]
         ps[PS_PIPRIME, i] = pi[i]
-        pick = randint(rng, k) if choice == 0 else -1
+        pick = randint(rng, k) if choice == CHOICE_UNIFORM else -1
         best_v = math.inf
         for s in range(m):
             xm = inbox[i, s, L.M_X]
             if (yi < 0.0 and xm < x[i]) or (yi > 0.0 and xm > x[i]):
-                if choice == 0:
+                if choice == CHOICE_UNIFORM:
                     if pick == 0:
                         out_x[i] = xm
                         break
                     pick -= 1
                 else:  # nearest: smallest |x_m - x_n|; best: highest Pi_m
-                    v = abs(xm - x[i]) if choice == 1 else -inbox[i, s, L.M_PI]
+                    v = abs(xm - x[i]) if choice == CHOICE_NEAREST else -inbox[i, s, L.M_PI]
                     if v < best_v:
                         best_v = v
                         out_x[i] = xm
@@ -291,8 +286,8 @@ def act_one(prm, fires, x, pi, y, rho, inbox_n, inbox, ps, rng, out_x, out_y, ou
 
 class RuleRecord(NamedTuple):
     """A :class:`RuleBasedPolicy` as a compiled policy of :mod:`swarm_ta_env.sim.ticks`: its
-    parameters prm[N_PR], state ps[B, N_PS, N] and streams rng[B, 4] (per environment:
-    ps[b], rng[b])."""
+    parameters prm (a row of :class:`agents.rule_params.RuleParams`), state ps[B, N_PS, N] and
+    streams rng[B, 4] (per environment: ps[b], rng[b])."""
 
     prm: np.ndarray
     ps: np.ndarray
@@ -330,8 +325,12 @@ class RuleBasedPolicy(Policy):
         mutation: ``"truncated"`` (default) or ``"clip"``.
         affinity_scale: the genome distance scale of the affinity factor (affinity EE only);
             the paper's formula is scale 1.
-        options: other readings of the pseudo-code, a key of :data:`OPTIONS` each (e.g.
-            ``biobjective_flip="off"``); every default is SPEC section 4's reading.
+        options: other readings of the pseudo-code, a key of
+            :data:`agents.rule_params.OPTION_SPECS` each (e.g. ``biobjective_flip="off"``; each
+            one's readings and meaning are declared there); every default is SPEC section 4's
+            reading.
+
+    ``params`` is the row of :class:`agents.rule_params.RuleParams` that :func:`act_env` reads.
     """
 
     def __init__(self, name: str, sigma_exp: float | None = None, mutation: str = "truncated",
@@ -354,10 +353,8 @@ class RuleBasedPolicy(Policy):
         self.sigma_exp = float(sigma)
         self.mutation = mutation
         self.affinity_scale = float(affinity_scale)
-        self.params = np.array([CODES[name], self.sigma_exp, 1.0 if mutation == "clip" else 0.0,
-                                self.affinity_scale,
-                                *(OPTIONS[k].index(v) for k, v in self.options.items())],
-                               dtype=np.float64)
+        self.params = rule_params_row(rule_params(CODES[name], self.sigma_exp, mutation == "clip",
+                                                  self.affinity_scale, self.options))
         self.state = np.zeros((0, N_PS, 0))
         self.rng = np.zeros((0, 4), dtype=np.uint64)
         self._out = np.zeros((3, 0, 0))
@@ -387,7 +384,8 @@ class RuleBasedPolicy(Policy):
 
     def compiled(self) -> RuleRecord:
         """This policy as a compiled policy record for :meth:`swarm_ta_env.SwarmEngine.run`
-        (views of its arrays: running it advances this policy's state)."""
+        (views of its arrays: running it advances this policy's state; the record of the
+        batch of the last :meth:`reset`)."""
         return RuleRecord(self.params, self.state, self.rng)
 
     def describe(self) -> dict[str, object]:

@@ -10,12 +10,30 @@ from __future__ import annotations
 import math
 import numbers
 from dataclasses import asdict, dataclass, replace
-from typing import Any
+from typing import Any, NamedTuple
 
 import numpy as np
 
 CONTROL_MODES = ("async", "sync")
-MESSAGE_MODELS = ("inbox", "snapshot")
+
+
+class MessageModel(NamedTuple):
+    """A message model: ``code``, the integer the kernels dispatch on (the Params field
+    ``message_model``), and a one-line ``description``."""
+
+    code: int
+    description: str
+
+
+# THE table of the message models (WorldConfig.message_model takes a key). Each one's compiled
+# delivery is one function in swarm_ta_env.sim.comms, listed by name in comms.MODEL_FUNCTIONS;
+# a new model is that function, its MODEL_FUNCTIONS entry and an entry here.
+MESSAGE_MODELS: dict[str, MessageModel] = {
+    "inbox": MessageModel(0, "latest message of each sender since the reader's last loop, "
+                             "delivered at each broadcast"),
+    "snapshot": MessageModel(1, "latest broadcast of every robot now in range, filled after all "
+                                "broadcasts of the tick"),
+}
 
 
 def check_range(name: str, value: Any, lo: float | None = None, hi: float | None = None, *,
@@ -67,8 +85,9 @@ class WorldConfig:
             ``"sync"`` (every robot fires every ``control_period_s``, starting at the first tick).
         loop_mean_s: mean control-loop length in async mode.
         control_period_s: loop period in sync mode (a whole number of ticks).
-        message_model: ``"inbox"`` (latest message of each sender since the reader's last loop)
-            or ``"snapshot"`` (latest broadcast of every robot currently in range).
+        message_model: a key of :data:`MESSAGE_MODELS`: ``"inbox"`` (latest message of each
+            sender since the reader's last loop) or ``"snapshot"`` (latest broadcast of every
+            robot currently in range).
         inbox_capacity: inbox slots per robot; ``None`` picks min(n_robots - 1, 3 * expected
             robots in range + 16). Messages beyond it are dropped and counted.
         init_genome_low, init_genome_high: initial genomes are U(low, high) (SPEC: U(0, 1);
@@ -116,7 +135,7 @@ class WorldConfig:
             raise ValueError(
                 f"control_period_s must be a whole number of ticks (dt_s = {self.dt_s:g}), "
                 f"got {self.control_period_s!r}")
-        check_choice("message_model", self.message_model, MESSAGE_MODELS)
+        check_choice("message_model", self.message_model, tuple(MESSAGE_MODELS))
         if self.inbox_capacity is not None:
             check_range("inbox_capacity", self.inbox_capacity, 1, integer=True)
         check_range("init_genome_low", self.init_genome_low, 0.0, 1.0, hi_open=True)

@@ -28,13 +28,13 @@ from typing import Any
 import numba
 import numpy as np
 
-from swarm_ta_env.config import WorldConfig, check_range
+from swarm_ta_env.config import MESSAGE_MODELS, WorldConfig, check_range
 from swarm_ta_env.scenarios import GaussianMixture, Scenario, make_scenario
 from swarm_ta_env.sim import batch_kernels as BK
 from swarm_ta_env.sim import layout as L
 from swarm_ta_env.sim.metrics import episode_metrics
 from swarm_ta_env.sim.rng import seed_states
-from swarm_ta_env.sim.state import EngineState, Params, params_row
+from swarm_ta_env.sim.state import PARAM_SLOTS, EngineState, Params, params_row
 from swarm_ta_env.sim.ticks import check_policy
 
 _EMPTY_TABLE = np.zeros((1, 3), dtype=np.float64)
@@ -50,7 +50,8 @@ def build_params(world: WorldConfig, scenario: Scenario, w: float) -> np.ndarray
         sense_r=world.sense_range_m, sense_cos=math.cos(math.radians(world.sense_half_angle_deg)),
         fwd_mean=world.forward_mean_s, turn_max=world.turn_max_s, comm_r=world.comm_range_m,
         dt=world.dt_s, loop_mean=world.loop_mean_s, sync=world.control == "sync",
-        period_ticks=world.control_period_ticks, snapshot=world.message_model == "snapshot",
+        period_ticks=world.control_period_ticks,
+        message_model=MESSAGE_MODELS[world.message_model].code,
         noise=scenario.noise_std, w=w, cell_w=world.arena_side_m / ncx, ncx=ncx,
         init_lo=world.init_genome_low, init_hi=world.init_genome_high))
 
@@ -94,7 +95,7 @@ class SwarmEngine:
         self.compiled = self.scenario.compiled
         f, g = self.scenario.f, self.scenario.g
         params = build_params(self.world, self.scenario, self.w)
-        ncx = int(params[Params._fields.index("ncx")])
+        ncx = int(params[PARAM_SLOTS.ncx])
         self.state = EngineState.allocate(
             self.n_envs, self.world, ncx * ncx, self.n_ticks + 1, record_series, record_genomes,
             params, f.table if isinstance(f, GaussianMixture) else _EMPTY_TABLE,
@@ -258,7 +259,7 @@ class SwarmEngine:
         else:
             s.ftab[:] = f_tables
             s.gtab[:] = g_tables
-        s.params[:, Params._fields.index("w")] = w
+        s.params[:, PARAM_SLOTS.w] = w
         self._args = s.arrays()
 
     def _record(self, idx: np.ndarray) -> None:

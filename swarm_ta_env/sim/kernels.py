@@ -20,9 +20,11 @@ Order of one tick (tick k takes the world from t = k dt to (k + 1) dt):
      and adds one Exp(loop_mean) draw; sync robots fire when k % period_ticks == 0;
   4. each firing robot, in index order, measures Pi_n from the current genomes of the robots
      within range (itself included; the local mean is summed in index order) and broadcasts
-     (x_n, Pi_n, y_n, rho_n) to the others in range, whose inboxes keep the latest message per
-     sender in order of first arrival ("inbox"); or ("snapshot") after all broadcasts each
-     firing robot's inbox is filled with the last broadcast of every robot now in range;
+     (x_n, Pi_n, y_n, rho_n), delivered by the message model (one function each in
+     :data:`swarm_ta_env.sim.comms.MODEL_FUNCTIONS`): "inbox", to the others in range, whose
+     inboxes keep the latest message per sender in order of first arrival; or "snapshot",
+     after all broadcasts each firing robot's inbox is filled with the last broadcast of every
+     robot now in range;
   5. (outside this module) the policy chooses new (x, y, rho) for the firing robots;
   6. apply: the firing robots adopt them and clear their inboxes; L, G, F are recorded.
 

@@ -99,7 +99,9 @@ class EnvState(NamedTuple):
 
 
 class Params(NamedTuple):
-    """Settings of one environment (units as in :class:`swarm_ta_env.config.WorldConfig`)."""
+    """Settings of one environment (units as in :class:`swarm_ta_env.config.WorldConfig`). A
+    batch stores them as float64 rows (:func:`params_row`), in field order: a row is read and
+    written through the field names only (:data:`PARAM_SLOTS`, :func:`params_of`)."""
 
     side: float  # arena side, m
     speed: float  # m/s
@@ -113,7 +115,8 @@ class Params(NamedTuple):
     loop_mean: float  # mean async loop length, s
     sync: bool  # sync control loops
     period_ticks: int  # sync loop period, ticks
-    snapshot: bool  # "snapshot" message model (else "inbox")
+    message_model: float  # code of the message model (swarm_ta_env.config.MESSAGE_MODELS), a
+    # whole number kept as a float: an int field here made the fused tick ~25% slower at N = 20
     noise: float  # measurement-noise std
     w: float  # weight of g in Pi
     cell_w: float  # neighbour-grid cell width, m
@@ -123,6 +126,9 @@ class Params(NamedTuple):
 
 
 N_PARAMS = len(Params._fields)
+PARAM_SLOTS = Params(*range(N_PARAMS))
+"""Each field's slot in a params row, by name: ``row[PARAM_SLOTS.w]`` (a compile-time constant
+in the kernels)."""
 
 
 class Landscape(NamedTuple):
@@ -252,12 +258,16 @@ def params_row(p: Params) -> np.ndarray:
 
 @njit(cache=True, _nrt=False)
 def params_of(row: np.ndarray) -> Params:
-    """The :class:`Params` of a row written by :func:`params_row`."""
-    return Params(side=row[0], speed=row[1], omega=row[2], sense_r=row[3], sense_cos=row[4],
-                  fwd_mean=row[5], turn_max=row[6], comm_r=row[7], dt=row[8], loop_mean=row[9],
-                  sync=row[10] != 0.0, period_ticks=int(row[11]), snapshot=row[12] != 0.0,
-                  noise=row[13], w=row[14], cell_w=row[15], ncx=int(row[16]),
-                  init_lo=row[17], init_hi=row[18])
+    """The :class:`Params` of a row written by :func:`params_row` (bools from 0 / 1, ints
+    from whole numbers)."""
+    k = PARAM_SLOTS
+    return Params(side=row[k.side], speed=row[k.speed], omega=row[k.omega],
+                  sense_r=row[k.sense_r], sense_cos=row[k.sense_cos], fwd_mean=row[k.fwd_mean],
+                  turn_max=row[k.turn_max], comm_r=row[k.comm_r], dt=row[k.dt],
+                  loop_mean=row[k.loop_mean], sync=row[k.sync] != 0.0,
+                  period_ticks=int(row[k.period_ticks]), message_model=row[k.message_model],
+                  noise=row[k.noise], w=row[k.w], cell_w=row[k.cell_w], ncx=int(row[k.ncx]),
+                  init_lo=row[k.init_lo], init_hi=row[k.init_hi])
 
 
 @njit(cache=True, _nrt=False)

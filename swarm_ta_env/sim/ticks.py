@@ -12,17 +12,27 @@ compiled functions registered for its class by :func:`register_policy`: ``env_vi
 compile time, so the policy is inlined into the tick loop and caching works (a function
 passed as an argument would defeat numba's cache). :class:`Actions` (given arrays, held) is
 the engine's own policy; :mod:`agents.rule_based` registers the paper's algorithms.
+
+A policy class defined outside the kernel packages (a plug-in's) is compiled into the tick
+kernels but never cached on disk for them (:func:`check_policy`): the cache is keyed by the
+packages' sources only, so it could not see an edit to the plug-in's ``act``, and an entry
+naming the plug-in's class would break every later load of the kernel in a process that cannot
+import that class.
 """
 
 from __future__ import annotations
 
+import sys
 from collections.abc import Callable
 from typing import Any, NamedTuple
 
 import numpy as np
 from numba import njit
+from numba.core.caching import FunctionCache
+from numba.core.dispatcher import Dispatcher
 from numba.extending import overload
 
+from swarm_ta_env.kernel_cache import KERNEL_PACKAGES
 from swarm_ta_env.sim.kernels import begin_tick_env, end_tick_env
 from swarm_ta_env.sim.state import EnvState, Landscape, Params
 
@@ -71,11 +81,59 @@ def register_policy(cls: type, env_view: Callable, act: Callable) -> None:
 
 def check_policy(pol: Any) -> None:
     """Raise TypeError unless ``pol`` is an instance of a class registered by
-    :func:`register_policy` (what :meth:`swarm_ta_env.SwarmEngine.run` accepts)."""
-    if type(pol) not in _REGISTERED:
-        raise TypeError(f"{type(pol).__name__} is not a registered compiled policy (see "
+    :func:`register_policy` (what :meth:`swarm_ta_env.SwarmEngine.run` accepts). For a class
+    from outside :data:`swarm_ta_env.kernel_cache.KERNEL_PACKAGES`, first make sure no kernel
+    caches a compile for it on disk (:class:`_PackageOnlyCache`)."""
+    cls = type(pol)
+    if cls not in _REGISTERED:
+        raise TypeError(f"{cls.__name__} is not a registered compiled policy (see "
                         "swarm_ta_env.sim.ticks.register_policy; e.g. ticks.Actions(x, y, rho) or "
-                        "a rule-based policy's .compiled())")
+                        "a policy's .compiled(), agents.base.Policy.compiled)")
+    if cls.__module__.partition(".")[0] not in KERNEL_PACKAGES:
+        _FOREIGN.add(cls)
+        _guard_kernel_caches()
+
+
+_FOREIGN: set[type] = set()  # registered policy classes from outside the kernel packages
+
+
+def _names_foreign(ty: Any) -> bool:
+    """True if numba type (or signature tuple) ``ty`` is or holds a foreign policy class."""
+    if isinstance(ty, tuple):
+        return any(_names_foreign(t) for t in ty)
+    if getattr(ty, "instance_class", None) in _FOREIGN:
+        return True
+    inner = getattr(ty, "types", None)
+    return isinstance(inner, tuple) and any(_names_foreign(t) for t in inner)
+
+
+class _PackageOnlyCache:
+    """A kernel's disk cache that neither loads nor saves a compile whose signature names a
+    foreign policy class (:data:`_FOREIGN`); everything else goes to numba's cache as before."""
+
+    def __init__(self, inner: FunctionCache) -> None:
+        self._inner = inner
+
+    def load_overload(self, sig: Any, target_context: Any) -> Any:
+        return None if _names_foreign(sig) else self._inner.load_overload(sig, target_context)
+
+    def save_overload(self, sig: Any, data: Any) -> None:
+        if not _names_foreign(sig):
+            self._inner.save_overload(sig, data)
+
+    def __getattr__(self, name: str) -> Any:
+        return getattr(self._inner, name)
+
+
+def _guard_kernel_caches() -> None:
+    """Wrap the disk cache of every kernel of the loaded kernel-package modules in a
+    :class:`_PackageOnlyCache` (once each)."""
+    for name, module in list(sys.modules.items()):
+        if module is None or name.partition(".")[0] not in KERNEL_PACKAGES:
+            continue
+        for value in list(vars(module).values()):
+            if isinstance(value, Dispatcher) and isinstance(value._cache, FunctionCache):
+                value._cache = _PackageOnlyCache(value._cache)
 
 
 class Actions(NamedTuple):

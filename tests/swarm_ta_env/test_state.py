@@ -27,7 +27,7 @@ def test_params_row_round_trips_through_the_compiled_reader() -> None:
     # distinct values per field, so a swapped pair of fields would show
     p = Params(side=2.5, speed=0.13, omega=4.87, sense_r=0.11, sense_cos=0.5, fwd_mean=2.1,
                turn_max=0.7, comm_r=0.5, dt=0.01, loop_mean=0.1, sync=True, period_ticks=10,
-               snapshot=False, noise=0.1, w=0.3, cell_w=0.51, ncx=4, init_lo=0.25, init_hi=0.75)
+               message_model=1.0, noise=0.1, w=0.3, cell_w=0.51, ncx=4, init_lo=0.25, init_hi=0.75)
     row = params_row(p)
     assert row.shape == (N_PARAMS,)
     back = params_of(row)

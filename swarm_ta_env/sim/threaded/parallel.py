@@ -35,8 +35,9 @@ How each step of the tick is split (N robots, T threads):
 :mod:`swarm_ta_env.sim.threaded.pipeline` runs whole ticks with these steps, the next tick's work
 overlapping the end of the current one.
 
-Only the "inbox" message model with a compiled landscape runs step 4 in parallel; "snapshot"
-and Python landscapes use the serial step 4. These functions keep numba's reference counting
+Only the "inbox" message model with a compiled landscape runs step 4 in parallel (this
+module's own implementation of that model's delivery); the other models and Python
+landscapes use the serial step 4. These functions keep numba's reference counting
 (they allocate their scratch), so they take whole records as arguments and never call a
 function that returns views of them (see :mod:`swarm_ta_env.sim.state`).
 """
@@ -49,6 +50,7 @@ from typing import NamedTuple
 import numpy as np
 from numba import njit, prange
 
+from swarm_ta_env.config import MESSAGE_MODELS
 from swarm_ta_env.sim import layout as L
 from swarm_ta_env.sim.comms import deliver_to, local_mean, measure_broadcast_env, measure_env, measured_pi
 from swarm_ta_env.sim.grid import build_grid, gather
@@ -57,6 +59,7 @@ from swarm_ta_env.sim.rng import next_u64, normal, uniform_of_word
 from swarm_ta_env.sim.state import EnvState, Grid, Landscape, Params, Robots
 from swarm_ta_env.sim.threaded.cache_hints import prefetch
 
+PARALLEL_MODEL = MESSAGE_MODELS["inbox"].code  # the message model whose step 4 runs in parallel here
 _AHEAD = 16  # senders (robots) of prefetch distance (at N = 100,000: 15% off the measurement)
 
 
@@ -335,7 +338,7 @@ def fire_and_measure(s: EnvState, p: Params, land: Landscape, tick: int, w: Scra
         countdown_par(r, p, tick, s.fires, n_chunks)
     nf = clock_draws(p, s.fires, s.rng, w.fire_idx, w.words)
     s.metrics[L.MT_LOOPS] += nf
-    if land.compiled and not p.snapshot:
+    if land.compiled and p.message_model == PARALLEL_MODEL:
         s.metrics[L.MT_OVERFLOW] += measure_broadcast_par(s, p, land, w.fire_idx, nf, w.bufs,
                                                           w.words)
         return nf
