@@ -28,7 +28,6 @@ from typing import Any
 import numpy as np
 
 from agents.base import LoopView, Policy
-from agents.rule_based import RuleBasedPolicy
 from swarm_ta_env.config import WorldConfig, check_range
 from swarm_ta_env.scenarios import Scenario
 from swarm_ta_env.sim import layout as L
@@ -80,14 +79,14 @@ def episode_frames(policy: Policy, scenario: Scenario, w: float, world: WorldCon
     engine = SwarmEngine(world, scenario, w, 1, record_series=True)
     engine.reset([seed])
     policy.reset(1, engine.n_robots, [seed])
-    fused = isinstance(policy, RuleBasedPolicy) and engine.compiled
+    fused = engine.compiled and policy.compiled() is not None  # any compiled policy, plug-ins too
     view = None if fused else LoopView.from_engine(engine)
     renderer = SwarmRenderer("rgb_array", world, engine.scenario)
     try:
         for k in frame_ticks(engine.n_ticks, every):
             if fused:
                 if k > engine.tick:
-                    engine.run(policy.compiled(), until=k)  # type: ignore[attr-defined]
+                    engine.run(policy.compiled(), until=k)
             else:
                 while engine.tick < k:
                     engine.begin_tick()

@@ -149,8 +149,9 @@ def add_cell(p: argparse.ArgumentParser) -> None:
                    help=f"side of the square arena in m (default 2), or {AUTO_ARENA!r}: "
                         "2 sqrt(N / 20) m, the paper's density of 5 robots per m^2 at any N")
     p.add_argument("--dt", type=float, default=None, help="physics tick in s (default 0.01)")
-    p.add_argument("--message-model", choices=MESSAGE_MODELS, default=None,
-                   help="inbox (default) or snapshot (SPEC section 2)")
+    p.add_argument("--message-model", choices=tuple(MESSAGE_MODELS), default=None,
+                   help="; ".join(f"{name}: {m.description}" for name, m in MESSAGE_MODELS.items())
+                        + " (default inbox; SPEC section 2)")
     p.add_argument("--control", choices=CONTROL_MODES, default=None,
                    help="async (default: Exp(0.1 s) loops) or sync")
 

@@ -59,7 +59,7 @@ def validate_definition(d: Any) -> None:
             check_range("grid.noise_std (or \"scenario\")", n, 0.0)
     for m in d.message_model:
         if m not in MESSAGE_MODELS:
-            raise ValueError(f"grid.message_model must be one of {MESSAGE_MODELS}, got {m!r}")
+            raise ValueError(f"grid.message_model must be one of {', '.join(MESSAGE_MODELS)}, got {m!r}")
     for n in d.n_robots:
         if n is not None:
             check_range("grid.n_robots", n, 1, integer=True)

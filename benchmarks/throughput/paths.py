@@ -122,7 +122,7 @@ def _fused_loop(world: WorldConfig, B: int, algorithm: str, scenario: str, w: fl
         cpu0, t0 = time.process_time(), time.perf_counter()
         engine.reset(seeds)
         policy.reset(B, world.n_robots, seeds)
-        run_fused(engine, policy, until=k)  # type: ignore[arg-type]
+        run_fused(engine, policy, until=k)
         return engine.tick, time.perf_counter() - t0, time.process_time() - cpu0
 
     ran, dt, _ = run(int(min(2, n, cap)))
