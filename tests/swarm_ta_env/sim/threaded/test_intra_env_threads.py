@@ -20,7 +20,7 @@ from swarm_ta_env.config import WorldConfig
 from swarm_ta_env.sim import batch_kernels as BK
 from swarm_ta_env.sim.engine import SwarmEngine
 from swarm_ta_env.sim.state import SCRATCH_FIELDS
-from tests.swarm_ta_env.test_engine import AGREEMENT_CASES, SEEDS, run_agreement
+from tests.swarm_ta_env.sim.test_engine import AGREEMENT_CASES, SEEDS, run_agreement
 
 WORLDS = {
     "dense": WorldConfig(n_robots=2000, arena_side_m=3.0, duration_s=0.3),
