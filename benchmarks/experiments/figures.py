@@ -18,6 +18,8 @@ from typing import Any
 
 import matplotlib
 
+from swarm_ta_env.files import write_bytes_atomic
+
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt
 import numpy as np
@@ -312,7 +314,7 @@ def write_table1(df: pd.DataFrame, out_dir: str | Path) -> pd.DataFrame:
     t1.to_csv(out_dir / "table1.csv", index=False, float_format="%.4f")
     parts = [f"### Table 1, message model \"{mm}\" (ours ± 95% CI (paper; ours - paper))\n\n"
              + table1_markdown(t1, mm) for mm in sorted(t1["message_model"].unique())]
-    (out_dir / "table1.md").write_text("\n\n".join(parts) + "\n")
+    write_bytes_atomic(out_dir / "table1.md", ("\n\n".join(parts) + "\n").encode())
     return t1
 
 

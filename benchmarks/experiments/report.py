@@ -35,6 +35,7 @@ from benchmarks.experiments.tables import (
     table1_markdown,
     w_bin_labels,
 )
+from swarm_ta_env.files import write_bytes_atomic
 
 
 @dataclass
@@ -279,11 +280,12 @@ def render_html(blocks: list[Block], root: Path) -> str:
     return "\n".join(out)
 
 
-def write_report(root: str | Path) -> tuple[Path, Path]:
-    """Write ``root``/report.md and ``root``/report.html; returns both paths."""
+def write_report(root: str | Path, blocks: list[Block] | None = None) -> tuple[Path, Path]:
+    """Write ``root``/report.md and ``root``/report.html (from ``blocks``, by default
+    :func:`build_report` of ``root``); returns both paths."""
     root = Path(root)
-    blocks = build_report(root)
+    blocks = build_report(root) if blocks is None else blocks
     md, page = root / "report.md", root / "report.html"
-    md.write_text(render_markdown(blocks))
-    page.write_text(render_html(blocks, root))
+    write_bytes_atomic(md, render_markdown(blocks).encode())
+    write_bytes_atomic(page, render_html(blocks, root).encode())
     return md, page

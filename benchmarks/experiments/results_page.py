@@ -11,6 +11,7 @@ between the README's ``<!-- results:begin -->`` / ``<!-- results:end -->`` marke
 
 from __future__ import annotations
 
+import json
 import re
 from pathlib import Path
 
@@ -84,18 +85,20 @@ def replace_block(text: str, lines: list[str]) -> str:
     return pattern.sub(lambda _m: "\n".join([BEGIN, *lines, END]), text, count=1)
 
 
-def write_pages(root: str | Path, docs: str | Path | None = None,
-                readme: str | Path | None = None) -> list[Path]:
-    """Build the report of ``root`` and write ``docs`` (the results page) and the headline block
-    of ``readme``, each atomically; returns the paths written."""
-    from benchmarks.experiments.report import build_report, load_all
+def write_pages(root: str | Path, docs: str | Path | None = None, readme: str | Path | None = None,
+                blocks: list[Block] | None = None) -> list[Path]:
+    """Write ``docs`` (the results page) and the headline block of ``readme`` from the report of
+    ``root`` (``blocks``, by default :func:`~benchmarks.experiments.report.build_report` of it),
+    each atomically; returns the paths written."""
+    from benchmarks.experiments.report import build_report, find_experiments
     from swarm_ta_env.files import write_bytes_atomic
 
     root = Path(root)
-    blocks = build_report(root)
+    blocks = build_report(root) if blocks is None else blocks
     written = []
     if docs is not None:
-        ids = {r.definition.id for r in load_all(root)}
+        ids = {json.loads((p / "definition.json").read_text())["definition"]["id"]
+               for p in find_experiments(root)}
         write_bytes_atomic(docs, results_page(blocks, ids, source=root.name).encode())
         written.append(Path(docs))
     if readme is not None:

@@ -22,6 +22,7 @@ from typing import Any
 import numpy as np
 
 from agents.loop import ci_columns
+from swarm_ta_env.files import write_bytes_atomic
 from swarm_ta_env.sim.metrics import TWO_GROUPS_DEFINITION
 
 METRICS = ("peak_total", "mean_total", "optimality_gap", "final_genome_std")
@@ -348,7 +349,7 @@ def write_outputs(out: Path, rows: list[dict[str, Any]], training: dict[str, dic
     pd.DataFrame(summary).to_csv(paths["summary"], index=False)
     plot_cells(summary, paths["figure"])
     plot_curves(training, paths["curves"])
-    paths["markdown"].write_text(markdown(summary, training, cfg, wall_s, train_wall_s))
+    write_bytes_atomic(paths["markdown"], markdown(summary, training, cfg, wall_s, train_wall_s).encode())
     paths["training"].write_text(json.dumps({"config": cfg, "training": training, "wall_s": wall_s,
                                              "train_wall_s": train_wall_s}, indent=2, default=str))
     return {k: str(v) for k, v in paths.items()}

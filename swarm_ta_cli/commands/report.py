@@ -29,12 +29,13 @@ def run(args: argparse.Namespace) -> int:
     """Write the report (and the pages asked for) and say where."""
     from pathlib import Path
 
-    from benchmarks.experiments.report import write_report
+    from benchmarks.experiments.report import build_report, write_report
     from benchmarks.experiments.results_page import write_pages
 
-    md, html = write_report(Path(args.dir))
+    blocks = build_report(Path(args.dir))  # built once: the report and the pages share it
+    md, html = write_report(Path(args.dir), blocks)
     print(f"report: {md} and {html}")
     if args.docs or args.readme:
-        for path in write_pages(Path(args.dir), docs=args.docs, readme=args.readme):
+        for path in write_pages(Path(args.dir), docs=args.docs, readme=args.readme, blocks=blocks):
             print(f"wrote {path}")
     return 0
