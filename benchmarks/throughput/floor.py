@@ -153,10 +153,11 @@ def run_serial_phased(pol, t0, t1, out, acc, *arrays):
 
 
 @njit(cache=True, parallel=True)
-def _steps_par(r, p, g, tick, need, n_chunks):
+def _steps_par(r, p, g, tick, need, rest, n_chunks):
     n = need.shape[0]
     for t in prange(n_chunks):
-        motion_steps_range(r, p, g, tick, need, (t * n) // n_chunks, ((t + 1) * n) // n_chunks)
+        motion_steps_range(r, p, g, tick, need, rest, (t * n) // n_chunks,
+                           ((t + 1) * n) // n_chunks)
 
 
 @njit(cache=True, parallel=True)
@@ -179,7 +180,7 @@ def _threaded(s, p, land, t0, t1, pol, out, n_threads, acc):
     stamps = acc[acc.shape[0] // 2:]
     for k in range(t0, t1):
         stamps[0] = cycles()
-        _steps_par(r, p, g, k, w.need, nc)
+        _steps_par(r, p, g, k, w.need, w.rest, nc)
         stamps[1] = cycles()
         motion_draws_all(r, p, g, s.rng, w.need)
         stamps[2] = cycles()

@@ -51,6 +51,7 @@ from swarm_ta_env.sim.state import EnvState, Grid, Landscape, Params, Robots
 
 __all__ = ["apply_env", "begin_tick_env", "broadcast_env", "build_grid", "clocks_env",
            "end_tick_env", "gather", "measure_broadcast_env", "measure_env", "motion_env",
+           "motion_plain_range",
            "obstacle_ahead", "record_env", "reset_env", "start_env"]
 
 
@@ -93,7 +94,7 @@ def start_env(s: EnvState, p: Params, land: Landscape) -> None:
             f_cache[i] = mixture_value(ftab, genome[i])
 
 
-@njit(cache=True, _nrt=False)
+@njit(cache=True, inline="always", _nrt=False)
 def obstacle_ahead(px_all: np.ndarray, py_all: np.ndarray, cell_x: np.ndarray, cell_y: np.ndarray,
                    safe_until: np.ndarray, p: Params, cell_start: np.ndarray,
                    cell_items: np.ndarray, i: int, hx: float, hy: float, tick: int) -> bool:
@@ -104,7 +105,8 @@ def obstacle_ahead(px_all: np.ndarray, py_all: np.ndarray, cell_x: np.ndarray, c
     Arrays are one environment's robot positions, its grid's positions in cell order,
     safe_until and its grid (plain arrays:
     this runs per robot and tick, and a call that passes whole records costs more than the
-    scan). The neighbour scan is skipped while ``tick < safe_until[i]``: each scan records the
+    scan; inlined, since even these arrays cost a call of ~60 arguments). The neighbour
+    scan is skipped while ``tick < safe_until[i]``: each scan records the
     nearest distance d of any robot in the 3 x 3 cell block (capped at the cell width, beyond
     which nobody can be) and, since two robots close in by at most 2 speed dt per tick, no
     robot can be within sense_range for the next (d - r) / (2 speed dt) ticks. The result is
@@ -211,13 +213,65 @@ def motion_arrays(r: Robots, g: Grid) -> tuple:
 
 
 @njit(cache=True, _nrt=False)
+def motion_plain_range(r: tuple, p: Params, tick: int, lo: int, hi: int, rest: np.ndarray) -> int:
+    """The motion steps of robots lo .. hi - 1 that are certain to be plain, in one tight pass:
+    a FORWARD robot whose probe point lies inside the arena, whose ``safe_until`` horizon still
+    holds (no scan) and whose timer has not run out moves and counts down; a TURN robot whose
+    turn does not end this tick rotates and counts down. Each writes exactly what
+    :func:`motion_step` would write (the same expressions) and needs no draw. Every other robot
+    (about 6 % at the paper's density: a scan, a turn's start or end) is left untouched and
+    listed, in index order, in ``rest[lo:lo + k]``; returns k (they need :func:`motion_step`).
+
+    Measured against the one-pass loop, motion phase only, in one process: 0.34-0.57 of its
+    time at N = 20 to 100,000. Branch-free forms of this pass (selects, or exact arithmetic
+    blends) measured slower than these two well-predicted branches."""
+    motion, timer, ahead, heading, turn_dir, px, py, hc, hs, safe = r
+    dt = p.dt
+    side = p.side
+    rs = p.sense_r
+    step = p.speed * dt
+    dturn = p.omega * dt
+    now = float(tick)
+    k = lo
+    for i in range(lo, hi):
+        t = timer[i]
+        if motion[i] == L.FORWARD:
+            x = px[i]
+            y = py[i]
+            cx = hc[i]
+            cy = hs[i]
+            qx = x + rs * cx
+            qy = y + rs * cy
+            if (qx >= 0.0 and qx <= side and qy >= 0.0 and qy <= side and now < safe[i]
+                    and t > 0.0):
+                px[i] = min(max(x + step * cx, 0.0), side)
+                py[i] = min(max(y + step * cy, 0.0), side)
+                timer[i] = t - dt
+                ahead[i] = 0.0
+                continue
+        elif t - dt > 0.0:
+            heading[i] += turn_dir[i] * dturn
+            timer[i] = t - dt
+            ahead[i] = 0.0
+            continue
+        rest[k] = i
+        k += 1
+    return k - lo
+
+
+@njit(cache=True, _nrt=False)
 def motion_env(r: Robots, p: Params, g: Grid, rng: np.ndarray, tick: int) -> None:
-    """Step 1 of a tick: the random-walk state machine of every robot, in index order, each
-    robot's draws right after its step (cos / sin of the heading are cached in head_cos /
-    head_sin and refreshed when a turn ends). Obstacles are seen at the start-of-tick
-    positions: the grid's copy, which the moves of this tick do not change."""
+    """Step 1 of a tick: the random-walk state machine of every robot, each robot's draws right
+    after its step, in index order (cos / sin of the heading are cached in head_cos / head_sin
+    and refreshed when a turn ends). Obstacles are seen at the start-of-tick positions: the
+    grid's copy, which the moves of this tick do not change. The plain steps run first in one
+    pass (:func:`motion_plain_range`; they draw nothing), then the other robots' steps and
+    draws, in index order (``g.buf`` holds their list: the grid's gather is not in use)."""
     ra, ga = motion_arrays(r, g)
-    for i in range(r.pos_x.shape[0]):
+    rest = g.buf
+    k = motion_plain_range(ra, p, tick, 0, r.pos_x.shape[0], rest)
+    for a in range(k):
+        i = rest[a]
         code = motion_step(ra, p, ga, i, tick)
         if code != NO_DRAW:
             motion_draw(ra, p, rng, i, code)

@@ -54,7 +54,13 @@ from swarm_ta_env.config import MESSAGE_MODELS
 from swarm_ta_env.sim import layout as L
 from swarm_ta_env.sim.comms import deliver_to, local_mean, measure_broadcast_env, measure_env, measured_pi
 from swarm_ta_env.sim.grid import build_grid, gather
-from swarm_ta_env.sim.kernels import NO_DRAW, motion_arrays, motion_draw, motion_step
+from swarm_ta_env.sim.kernels import (
+    NO_DRAW,
+    motion_arrays,
+    motion_draw,
+    motion_plain_range,
+    motion_step,
+)
 from swarm_ta_env.sim.rng import next_u64, normal, uniform_of_word
 from swarm_ta_env.sim.state import EnvState, Grid, Landscape, Params, Robots
 from swarm_ta_env.sim.threaded.cache_hints import prefetch
@@ -83,11 +89,17 @@ def _hint_block(c: int, ncx: int, cs: np.ndarray, ci: np.ndarray, grid_x: np.nda
 
 
 @njit(cache=True, _nrt=False)
-def motion_steps_range(r: Robots, p: Params, g: Grid, tick: int, need: np.ndarray, lo: int,
-                  hi: int) -> None:
-    """:func:`swarm_ta_env.sim.kernels.motion_step` of robots lo .. hi - 1 (codes into ``need``)."""
+def motion_steps_range(r: Robots, p: Params, g: Grid, tick: int, need: np.ndarray,
+                       rest: np.ndarray, lo: int, hi: int) -> None:
+    """:func:`swarm_ta_env.sim.kernels.motion_step` of robots lo .. hi - 1 (codes into
+    ``need``): the plain steps in one pass (:func:`swarm_ta_env.sim.kernels.motion_plain_range`,
+    which lists the others in ``rest[lo:]``, int32 scratch), then the others."""
     ra, ga = motion_arrays(r, g)
     for i in range(lo, hi):
+        need[i] = NO_DRAW
+    k = motion_plain_range(ra, p, tick, lo, hi, rest)
+    for a in range(lo, lo + k):
+        i = rest[a]
         need[i] = motion_step(ra, p, ga, i, tick)
 
 
@@ -103,12 +115,14 @@ def motion_draws_all(r: Robots, p: Params, g: Grid, rng: np.ndarray, need: np.nd
 
 @njit(cache=True, parallel=True, _nrt=True)
 def motion_par(r: Robots, p: Params, g: Grid, rng: np.ndarray, tick: int, need: np.ndarray,
-               n_chunks: int) -> None:
+               rest: np.ndarray, n_chunks: int) -> None:
     """Step 1 (:func:`swarm_ta_env.sim.kernels.motion_env`): the robots' steps in ``n_chunks``
-    parallel chunks, then the draws in index order; ``need`` is int8[N] scratch."""
+    parallel chunks, then the draws in index order; ``need`` is int8[N], ``rest`` int32[N]
+    scratch."""
     n = need.shape[0]
     for t in prange(n_chunks):
-        motion_steps_range(r, p, g, tick, need, (t * n) // n_chunks, ((t + 1) * n) // n_chunks)
+        motion_steps_range(r, p, g, tick, need, rest, (t * n) // n_chunks,
+                           ((t + 1) * n) // n_chunks)
     motion_draws_all(r, p, g, rng, need)
 
 
@@ -289,7 +303,8 @@ def measure_broadcast_par(s: EnvState, p: Params, land: Landscape, fire_idx: np.
 
 class Scratch(NamedTuple):
     """Work arrays of the parallel tick (allocated once per call): ``need`` int8[N] (draws
-    left by the motion steps), ``fire_idx`` int32[N] (the firing robots, in index order),
+    left by the motion steps), ``rest`` int32[N] (the robots whose step is not plain, listed
+    per chunk of motion steps), ``fire_idx`` int32[N] (the firing robots, in index order),
     ``words`` uint64[N] (raw clock draws), ``bufs`` int32[T, 3, N] (per stripe: a gather buffer
     and the receivers of the last two senders), and the grid update's ``movers``,
     ``old_cells``, ``items2`` int32[N] and ``cells`` int32[2 N]
@@ -299,6 +314,7 @@ class Scratch(NamedTuple):
     data off most of its cache line)."""
 
     need: np.ndarray
+    rest: np.ndarray
     fire_idx: np.ndarray
     words: np.ndarray
     bufs: np.ndarray
@@ -312,6 +328,7 @@ class Scratch(NamedTuple):
 @njit(cache=True, _nrt=True)
 def make_scratch(n: int, n_threads: int) -> Scratch:
     return Scratch(np.empty(n, dtype=np.int8), np.empty(n, dtype=np.int32),
+                   np.empty(n, dtype=np.int32),
                    np.empty(n, dtype=np.uint64),
                    np.empty((max(n_threads, 1), 3, n), dtype=np.int32),
                    np.empty(n, dtype=np.int32), np.empty(n, dtype=np.int32),
@@ -322,7 +339,7 @@ def make_scratch(n: int, n_threads: int) -> Scratch:
 @njit(cache=True, _nrt=True)
 def begin_steps(s: EnvState, p: Params, land: Landscape, tick: int, w: Scratch) -> int:
     """Steps 1-4 of tick ``tick``; returns the number of firing robots."""
-    motion_par(s.robots, p, s.grid, s.rng, tick, w.need, w.bufs.shape[0])
+    motion_par(s.robots, p, s.grid, s.rng, tick, w.need, w.rest, w.bufs.shape[0])
     build_grid(s.robots, p, s.grid)
     return fire_and_measure(s, p, land, tick, w, False)
 

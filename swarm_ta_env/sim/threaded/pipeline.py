@@ -53,7 +53,7 @@ def claim_motion_steps(r: Robots, p: Params, g: Grid, tick: int, w: Scratch) -> 
         lo = fetch_add(w.claim, 0, 1) * size
         if lo >= n:
             return
-        motion_steps_range(r, p, g, tick, w.need, lo, min(lo + size, n))
+        motion_steps_range(r, p, g, tick, w.need, w.rest, lo, min(lo + size, n))
 
 
 @njit(cache=True, _nrt=False)
