@@ -59,15 +59,25 @@ def action_bounds(action_mode: str, rho_limit: float) -> tuple[np.ndarray, np.nd
     return np.array([0.0, -1.0, -rho_limit]), np.array([1.0, 1.0, rho_limit])
 
 
+def raw_affine(action_mode: str, rho_scale: float) -> tuple[np.ndarray, np.ndarray] | None:
+    """float64[3] (scale, offset) with raw = float64(a) * scale + offset (two roundings, in
+    that order) for ``"normalized"`` actions; None for ``"raw"`` ones (raw = a). The mode is
+    not checked here (:class:`Contract` does)."""
+    if action_mode == "raw":
+        return None
+    # a / 2 + 1 / 2 rounds exactly like (a + 1) / 2 (halving is exact); y: a * 1 + 0 = a
+    return np.array([0.5, 1.0, float(rho_scale)]), _NORMALIZED_OFFSET
+
+
 def actions_to_raw(A: np.ndarray, action_mode: str, rho_scale: float) -> np.ndarray:
     """float64 [..., 3] of raw (x, y, rho) from in-space actions ``A`` [..., 3] (see the table
     in the module docstring; y keeps its value, the engine reads only its sign)."""
     A = np.asarray(A, dtype=np.float64)
-    if action_mode == "raw":
+    affine = raw_affine(action_mode, rho_scale)
+    if affine is None:
         return A
-    # a / 2 + 1 / 2 rounds exactly like (a + 1) / 2 (halving is exact); y: a * 1 + 0 = a
-    out = A * np.array([0.5, 1.0, float(rho_scale)])
-    out += _NORMALIZED_OFFSET
+    out = A * affine[0]
+    out += affine[1]
     return out
 
 

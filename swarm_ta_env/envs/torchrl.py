@@ -111,6 +111,12 @@ class SwarmTorchRLEnv(EnvBase):
         self._fires = np.zeros((self.num_envs, self.world.n_robots), dtype=np.bool_)
         self._act_low = self.contract.action_low.astype(self._np_dtype)
         self._act_high = self.contract.action_high.astype(self._np_dtype)
+        # per component (low, high, scale, offset) of _raw_actions; scale None: raw, unchanged
+        affine = C.raw_affine(self.contract.action_mode, self.contract.rho_scale)
+        self._act_affine = [(self._act_low[k], self._act_high[k],
+                             None if affine is None else float(affine[0][k]),
+                             None if affine is None else float(affine[1][k])) for k in range(3)]
+        self._group_batch = torch.Size([self.num_envs, self.world.n_robots])
         self.last_seeds: list[int] = []
         self._started = False
         self._make_specs()
@@ -193,9 +199,7 @@ class SwarmTorchRLEnv(EnvBase):
         a = tensordict.get((self.group, "action")).detach()
         A = a.cpu().numpy() if a.device.type != "cpu" else a.numpy()
         C.check_finite_actions(A)  # NaN / inf: ValueError naming the env, the robot, the value
-        A = np.clip(A, self._act_low, self._act_high)
-        raw = np.ascontiguousarray(np.moveaxis(self.contract.to_raw(A), -1, 0))  # float64[3, B, N]
-        x, y, rho = raw[0], raw[1], raw[2]
+        x, y, rho = self._raw_actions(A)
         e = self.engine
         reward = np.zeros((self.num_envs, self.world.n_robots), dtype=np.float64)
         for _ in range(self.ticks_per_step):
@@ -218,11 +222,31 @@ class SwarmTorchRLEnv(EnvBase):
         if reward is not None:
             agents["reward"] = torch.from_numpy(reward.astype(self._np_dtype)[..., None])
         flag = torch.from_numpy(np.broadcast_to(np.asarray(done, dtype=np.bool_), (B,)).reshape(B, 1).copy())
-        out = TensorDict(
-            {self.group: TensorDict(agents, batch_size=(B, self.world.n_robots), device=self.device),
-             "state": torch.from_numpy(state), "done": flag, "terminated": torch.zeros_like(flag),
-             "truncated": flag.clone()}, batch_size=(B,), device=self.device)
-        return out
+        dev = self.device
+        if dev.type == "cpu":  # fresh CPU tensors of their specs' shapes: skip the constructor's
+            # checks, as TorchRL's own GymLikeEnv._step does
+            make, agents_td = TensorDict._new_unsafe, TensorDict._new_unsafe(agents, self._group_batch, dev)
+        else:  # the checked constructor moves the CPU tensors over
+            make, agents_td = TensorDict, TensorDict(agents, batch_size=self._group_batch, device=dev)
+        return make({self.group: agents_td, "state": torch.from_numpy(state), "done": flag,
+                     "terminated": torch.zeros_like(flag), "truncated": flag.clone()},
+                    batch_size=self.batch_size, device=dev)
+
+    def _raw_actions(self, A: np.ndarray) -> np.ndarray:
+        """float64[3, B, N] raw (x, y, rho) of the actions ``A`` [B, N, 3] clipped into the space:
+        ``np.clip`` then :meth:`Contract.to_raw`, bit for bit, one component at a time with
+        scalar bounds (about 6x faster than clipping [B, N, 3] against [3] bounds)."""
+        raw = np.empty((3, self.num_envs, self.world.n_robots))
+        for k, (lo, hi, scale, offset) in enumerate(self._act_affine):
+            r = raw[k]
+            np.clip(A[..., k], lo, hi, out=r)  # in A's (or the bounds') dtype, then widened
+            for bound in (lo, hi):
+                if bound == 0.0:  # a signed zero at a zero bound: np.clip with array bounds
+                    r[r == 0.0] = bound  # returns the bound's zero, with scalars the action's
+            if scale is not None:
+                r *= scale
+                r += offset
+        return raw
 
 
 def make_env(num_envs: int, n_robots: int = 20, scenario: str | Scenario = "scenario1",

@@ -94,7 +94,10 @@ def exponential(s: np.ndarray, mean: float) -> float:
 
 @njit(cache=True)
 def std_normal_cdf(z: float) -> float:
-    """Phi(z), the standard normal CDF."""
+    """Phi(z), the standard normal CDF. Phi(0) = 0.5 exactly (erfc(0) = 1) without the call:
+    every state-0 mutation of bi-objective EE asks for it (its interval ends at the centre)."""
+    if z == 0.0:
+        return 0.5
     return 0.5 * math.erfc(-z / _SQRT2)
 
 

@@ -145,6 +145,35 @@ def test_out_of_space_native_actions_are_clipped():
     assert obs[:, [0, 2, 3]].tolist() == [[1.0, 1.0, -5.0], [0.0, -1.0, 5.0], [0.5, 1.0, 0.0]]
 
 
+
+@pytest.mark.parametrize("kwargs", [{}, RAW64, {"action_mode": "raw"},
+                                    {"dtype": np.float64, "rho_scale": 3.7}])
+def test_native_action_conversion_is_clip_then_to_raw_bit_for_bit(kwargs):
+    env = make_env(4, n_robots=5, duration_s=0.1, **kwargs)
+    lo, hi = env._act_low, env._act_high
+    rng = np.random.default_rng(0)
+    for adt in (np.float32, np.float64):
+        A = (rng.standard_normal((4, 5, 3)) * 3).astype(adt)
+        u = rng.random(A.shape)  # signed zeros and actions exactly on the bounds too
+        A[u < 0.15], A[(u >= 0.15) & (u < 0.3)] = -0.0, 0.0
+        at_lo, at_hi = (u >= 0.3) & (u < 0.4), (u >= 0.4) & (u < 0.5)
+        A[at_lo], A[at_hi] = np.broadcast_to(lo, A.shape)[at_lo], np.broadcast_to(hi, A.shape)[at_hi]
+        for actions in (A, np.asfortranarray(A)):
+            ref = np.moveaxis(env.contract.to_raw(np.clip(actions, lo, hi)), -1, 0)
+            got = env._raw_actions(actions)
+            assert got.dtype == np.float64 and got.flags.c_contiguous
+            assert np.array_equal(got.view(np.uint64), ref.view(np.uint64))
+
+
+def test_raw_native_action_minus_zero_at_the_zero_bound_becomes_plus_zero():
+    # np.clip against the [3] bounds returns the bound's +0.0 for x = -0.0 (rho keeps -0.0)
+    native = make_env(1, seed=0, n_robots=3, duration_s=0.1, control="sync", **RAW64)
+    td = native.reset()
+    td["robots", "action"] = torch.tensor([[[-0.0, -0.0, -0.0], [0.0, 0.5, 0.0], [-0.0, 0.0, -0.0]]],
+                                          dtype=torch.float64)
+    obs = native.step(td)["next", "robots", "observation"][0].numpy()
+    assert np.signbit(obs[:, [0, 3]]).tolist() == [[False, True], [False, False], [False, True]]
+
 # ---------------------------------------------------------------- seeding across auto-resets
 def rollout_bytes(seed, steps=45, **kw):
     env = make_env(2, seed=seed, **{**SMALL, "scenario": "scenario1_noisy", **kw})
