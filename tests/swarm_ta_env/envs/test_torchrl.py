@@ -145,7 +145,6 @@ def test_out_of_space_native_actions_are_clipped():
     assert obs[:, [0, 2, 3]].tolist() == [[1.0, 1.0, -5.0], [0.0, -1.0, 5.0], [0.5, 1.0, 0.0]]
 
 
-
 @pytest.mark.parametrize("kwargs", [{}, RAW64, {"action_mode": "raw"},
                                     {"dtype": np.float64, "rho_scale": 3.7}])
 def test_native_action_conversion_is_clip_then_to_raw_bit_for_bit(kwargs):
