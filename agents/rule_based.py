@@ -102,7 +102,7 @@ def reset_policy_state(ps: np.ndarray) -> None:
         ps[PS_PIMEAN_PRIME, i] = -math.inf
 
 
-@njit(cache=True, _nrt=False)
+@njit(cache=True, inline="always", _nrt=False)
 def _walk_centre(i: int, x: np.ndarray, pi: np.ndarray, ps: np.ndarray) -> float:
     """Alg. 1 lines 6-11 / Alg. 4 lines 12-17: keep the better of (x, x') as the centre of
     the next mutation (Pi >= Pi' stores x' = x, Pi' = Pi)."""
@@ -129,20 +129,31 @@ def act_env(row: np.ndarray, fires: np.ndarray, x: np.ndarray, pi: np.ndarray, y
             rng: np.ndarray, out_x: np.ndarray, out_y: np.ndarray, out_rho: np.ndarray) -> None:
     """Decide (x, y, rho) for the firing robots of one environment (arrays over its N robots;
     ``inbox`` is float64[N, C, 4] of (x, Pi, y, rho); ``row``: the policy's settings, a row of
-    :class:`agents.rule_params.RuleParams`)."""
-    prm = rule_params_of(row)
-    code = prm.code
-    sigma = prm.sigma
-    clip = prm.clip
-    scale = prm.affinity_scale
-    n = x.shape[0]
-    # robots scanned ahead for hints (n: none), firing robots hinted, firing robots decided
-    ahead, hinted, done = (0 if n >= _PREFETCH_MIN_N else n), 0, 0
-    for i in range(n):
+    :class:`agents.rule_params.RuleParams`); a robot that does not fire gets its current
+    (x, y, rho)."""
+    for i in range(x.shape[0]):
         out_x[i] = x[i]
         out_y[i] = y[i]
         out_rho[i] = rho[i]
-        if not fires[i] or code == STATIC:
+    act_firing(rule_params_of(row), fires, x, pi, y, rho, inbox_n, inbox, ps, rng, out_x, out_y,
+               out_rho)
+
+
+@njit(cache=True, inline="always", _nrt=False)
+def act_firing(prm, fires, x, pi, y, rho, inbox_n, inbox, ps, rng, out_x, out_y, out_rho):
+    """:func:`act_env` on the firing robots only (``prm``: a RuleParams): the out entries of the
+    robots that do not fire are left as they were (the fused tick applies only the firing
+    robots'), in the same order of draws."""
+    n = x.shape[0]
+    if n < _PREFETCH_MIN_N:
+        for i in range(n):
+            if fires[i]:
+                _decide(prm, i, x, pi, y, rho, inbox_n, inbox, ps, rng, out_x, out_y, out_rho)
+        return
+    # robots scanned ahead for hints, firing robots hinted, firing robots decided
+    ahead, hinted, done = 0, 0, 0
+    for i in range(n):
+        if not fires[i]:
             continue
         done += 1
         while ahead < n and hinted < done + _PREFETCH_AHEAD:  # no effect on values
@@ -150,27 +161,42 @@ def act_env(row: np.ndarray, fires: np.ndarray, x: np.ndarray, pi: np.ndarray, y
                 _prefetch_robot(ahead, x, pi, y, inbox_n, inbox, ps)
                 hinted += 1
             ahead += 1
-        if code == RANDOM:
-            out_x[i] = uniform_open(rng)
-        elif code == IRW:
-            c = _walk_centre(i, x, pi, ps)
-            out_x[i] = truncated_normal(rng, c, sigma, 0.0, 1.0, clip)
-        elif code == BASELINE_EE or code == AFFINITY_EE:
-            c = x[i]
-            m = inbox_n[i]
-            if m > 0:
-                best = 0
-                for s in range(1, m):
-                    if inbox[i, s, L.M_PI] > inbox[i, best, L.M_PI]:
-                        best = s
-                if code == AFFINITY_EE:
-                    c = _affinity_centre(prm, scale, i, x, pi, inbox, m, best)
-                elif inbox[i, best, L.M_PI] > pi[i]:
-                    c = inbox[i, best, L.M_X]
-            out_x[i] = truncated_normal(rng, c, sigma, 0.0, 1.0, clip)
-        else:
-            _biobjective_env(prm, i, sigma, clip, x, pi, y, inbox_n, inbox, ps, rng, out_x, out_y,
-                             out_rho)
+        _decide(prm, i, x, pi, y, rho, inbox_n, inbox, ps, rng, out_x, out_y, out_rho)
+
+
+@njit(cache=True, _nrt=False)
+def _decide(prm, i, x, pi, y, rho, inbox_n, inbox, ps, rng, out_x, out_y, out_rho):
+    """Firing robot ``i``'s new (x, y, rho) into out[i] (its current values where its rule
+    keeps them)."""
+    out_x[i] = x[i]
+    out_y[i] = y[i]
+    out_rho[i] = rho[i]
+    code = prm.code
+    if code == STATIC:
+        return
+    sigma = prm.sigma
+    clip = prm.clip
+    if code == RANDOM:
+        out_x[i] = uniform_open(rng)
+    elif code == IRW:
+        c = _walk_centre(i, x, pi, ps)
+        out_x[i] = truncated_normal(rng, c, sigma, 0.0, 1.0, clip)
+    elif code == BASELINE_EE or code == AFFINITY_EE:
+        c = x[i]
+        m = inbox_n[i]
+        if m > 0:
+            best = 0
+            for s in range(1, m):
+                if inbox[i, s, L.M_PI] > inbox[i, best, L.M_PI]:
+                    best = s
+            if code == AFFINITY_EE:
+                c = _affinity_centre(prm, prm.affinity_scale, i, x, pi, inbox, m, best)
+            elif inbox[i, best, L.M_PI] > pi[i]:
+                c = inbox[i, best, L.M_X]
+        out_x[i] = truncated_normal(rng, c, sigma, 0.0, 1.0, clip)
+    else:
+        _biobjective_env(prm, i, sigma, clip, x, pi, y, inbox_n, inbox, ps, rng, out_x, out_y,
+                         out_rho)
 
 
 @njit(cache=True, _nrt=False)
@@ -202,7 +228,7 @@ def _affinity_centre(prm, scale, i, x, pi, inbox, m, raw_best):
     return inbox[i, best, L.M_X]
 
 
-@njit(cache=True, _nrt=False)
+@njit(cache=True, inline="always", _nrt=False)
 def _biobjective_env(prm, i, sigma, clip, x, pi, y, inbox_n, inbox, ps, rng, out_x, out_y, out_rho):
     """Algorithm 4 for firing robot ``i``."""
     yi = y[i]
@@ -302,8 +328,8 @@ def _rule_env(pol, b):
 @njit(cache=True, _nrt=False)
 def _rule_act(pol, s, tick, out):
     r = s.robots
-    act_env(pol.prm, s.fires, r.genome, r.pi, r.msg_y, r.msg_rho, s.inbox.count, s.inbox.msg,
-            pol.ps, pol.rng, out[0], out[1], out[2])
+    act_firing(rule_params_of(pol.prm), s.fires, r.genome, r.pi, r.msg_y, r.msg_rho,
+               s.inbox.count, s.inbox.msg, pol.ps, pol.rng, out[0], out[1], out[2])
 
 
 register_policy(RuleRecord, _rule_env, _rule_act)

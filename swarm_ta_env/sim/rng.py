@@ -22,6 +22,12 @@ _TWO_M53 = 1.0 / 9007199254740992.0  # 2**-53
 _BELOW_ONE = 1.0 - _TWO_M53  # the largest float64 below 1
 _SQRT2 = math.sqrt(2.0)
 _SQRT2PI = math.sqrt(2.0 * math.pi)
+_PHI_ONE = 8.5  # Phi(z) rounds to 1.0 from z = 8.29 on (1 - Phi(8.5) = 9.5e-18 < 2**-54)
+# truncated_normal: a lower-tail mass Phi(z_a) with z_a <= _TAIL_Z (Phi <= 6.2e-39) beside an
+# upper one pb >= _TAIL_PB changes no bit of pb - pa, pa + u (pb - pa) or pb - u (pb - pa)
+# (pa < half an ulp of u pb >= 2**-54 pb), so it is taken as 0 without its erfc
+_TAIL_Z = -13.0
+_TAIL_PB = 2.0**-16
 
 
 def seed_states(seeds: np.ndarray | list[int]) -> tuple[np.ndarray, np.ndarray]:
@@ -95,9 +101,12 @@ def exponential(s: np.ndarray, mean: float) -> float:
 @njit(cache=True)
 def std_normal_cdf(z: float) -> float:
     """Phi(z), the standard normal CDF. Phi(0) = 0.5 exactly (erfc(0) = 1) without the call:
-    every state-0 mutation of bi-objective EE asks for it (its interval ends at the centre)."""
+    every state-0 mutation of bi-objective EE asks for it (its interval ends at the centre).
+    Likewise Phi(z) = 1 exactly for z >= :data:`_PHI_ONE` (erfc(-z / sqrt 2) rounds to 2)."""
     if z == 0.0:
         return 0.5
+    if z >= _PHI_ONE:
+        return 1.0
     return 0.5 * math.erfc(-z / _SQRT2)
 
 
@@ -142,6 +151,15 @@ def normal(s: np.ndarray, mean: float, std: float) -> float:
     return mean + std * std_normal_icdf(uniform_open(s))
 
 
+@njit(cache=True, inline="always")
+def _lower_mass(za: float, pb: float) -> float:
+    """Phi(za), the mass below a truncated normal's interval, or 0.0 where it cannot change a
+    bit of the draw beside the mass ``pb`` below its other end (see :data:`_TAIL_Z`)."""
+    if za <= _TAIL_Z and pb >= _TAIL_PB:
+        return 0.0
+    return std_normal_cdf(za)
+
+
 @njit(cache=True)
 def truncated_normal(s: np.ndarray, centre: float, std: float, lo: float, hi: float, clip: bool) -> float:
     """One draw of N(centre, std^2) restricted to [lo, hi].
@@ -159,12 +177,12 @@ def truncated_normal(s: np.ndarray, centre: float, std: float, lo: float, hi: fl
     if clip:
         v = centre + std * std_normal_icdf(u)
     elif lo > centre:  # interval above the centre: mirror it into the lower tail, where Phi
-        pa = std_normal_cdf((centre - hi) / std)  # keeps its relative precision
-        pb = std_normal_cdf((centre - lo) / std)
+        pb = std_normal_cdf((centre - lo) / std)  # keeps its relative precision
+        pa = _lower_mass((centre - hi) / std, pb)
         v = centre - std * std_normal_icdf(pb - u * (pb - pa))
     else:
-        pa = std_normal_cdf((lo - centre) / std)
         pb = std_normal_cdf((hi - centre) / std)
+        pa = _lower_mass((lo - centre) / std, pb)
         v = centre + std * std_normal_icdf(pa + u * (pb - pa))
     return min(max(v, lo), hi)
 

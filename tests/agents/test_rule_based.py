@@ -27,8 +27,10 @@ from agents.rule_based import (
     PS_XPRIME,
     RuleBasedPolicy,
     act_env,
+    act_firing,
     reset_policy_state,
 )
+from agents.rule_params import rule_params_of
 from swarm_ta_env.sim.rng import seed_states, truncated_normal, uniform_open
 
 pytestmark = pytest.mark.usefixtures("one_numba_thread")
@@ -462,3 +464,33 @@ def test_one_table_of_rule_based_algorithms():
     assert set(POLICIES) == set(RULES) == set(CODES)
     for name in RULES:
         assert POLICIES[name]().params[0] == CODES[name]  # the factory runs that rule
+
+
+@pytest.mark.parametrize("name", sorted(CODES))
+def test_fused_variant_decides_the_firing_robots_as_act_env_and_leaves_the_rest(name):
+    n, cap = 12, 4
+    g = np.random.default_rng(7)
+    fires = g.random(n) < 0.5
+    x, pi = g.random(n), g.random(n)
+    y, rho = np.where(g.random(n) < 0.5, -1.0, 1.0), g.random(n)
+    counts = g.integers(0, cap + 1, n).astype(np.int32)
+    box = np.tile(np.array(STALE), (n, cap, 1))
+    box[..., :2] = g.random((n, cap, 2))
+    box[..., 2] = np.where(g.random((n, cap)) < 0.5, -1.0, 1.0)
+    for state in (0.0, 1.0):
+        ps0 = fresh_ps(n, state=state, pimean=0.3, xprime=0.4, piprime=0.2)
+        params = RuleBasedPolicy(name).params
+        runs = []
+        for fused in (False, True):
+            ps, rng = ps0.copy(), policy_rng(3)
+            out = np.full((3, n), -7.0)  # the fused variant must not touch idle robots' entries
+            if fused:
+                act_firing(rule_params_of(params), fires, x, pi, y, rho, counts, box, ps, rng,
+                           out[0], out[1], out[2])
+            else:
+                act_env(params, fires, x, pi, y, rho, counts, box, ps, rng, out[0], out[1], out[2])
+            runs.append((out, ps, rng))
+        (ref, ps_ref, rng_ref), (got, ps_got, rng_got) = runs
+        assert np.array_equal(got[:, fires], ref[:, fires]) and np.all(got[:, ~fires] == -7.0)
+        assert np.array_equal(ref[:, ~fires], np.stack([x, y, rho])[:, ~fires])
+        assert np.array_equal(ps_got, ps_ref) and np.array_equal(rng_got, rng_ref)

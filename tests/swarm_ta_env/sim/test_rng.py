@@ -228,3 +228,37 @@ def test_uniform_open_stays_below_one_for_the_top_word() -> None:
     u = uniform_open(state.copy())
     assert 0.0 < u < 1.0 and u == 1.0 - 2.0**-53
     assert exponential(state.copy(), 1.0) > 0.0
+
+
+def test_std_normal_cdf_is_one_where_the_erfc_rounds_to_two() -> None:
+    z = np.linspace(7.0, 60.0, 20001)  # Phi(z) = 1.0 is taken without erfc from z = 8.5 on
+    got = np.array([std_normal_cdf(v) for v in z])
+    assert np.array_equal(got, [0.5 * math.erfc(-v / math.sqrt(2.0)) for v in z])
+    assert got[-1] == 1.0 and got[0] < 1.0
+
+
+def _truncated_normal_in_full(u: float, centre: float, std: float, lo: float, hi: float) -> float:
+    """truncated_normal(clip=False) of a valid interval from its uniform u, both tail masses
+    computed with erfc (what the kernel skips where it cannot change a bit)."""
+    def phi(z: float) -> float:
+        return 0.5 * math.erfc(-z / math.sqrt(2.0)) if z != 0.0 else 0.5
+
+    if lo > centre:
+        pa, pb = phi((centre - hi) / std), phi((centre - lo) / std)
+        v = centre - std * std_normal_icdf(pb - u * (pb - pa))
+    else:
+        pa, pb = phi((lo - centre) / std), phi((hi - centre) / std)
+        v = centre + std * std_normal_icdf(pa + u * (pb - pa))
+    return min(max(v, lo), hi)
+
+
+@pytest.mark.parametrize("std", [0.02, 0.05, 0.003])
+def test_truncated_normal_skips_only_tail_masses_that_change_no_bit(std: float) -> None:
+    s = stream(11, 1)
+    g = np.random.default_rng(5)
+    for c in g.uniform(0.0, 1.0, 400):  # the rule-based intervals: [0, 1], [0, c], [c, 1]
+        for lo, hi in ((0.0, 1.0), (0.0, c), (c, 1.0), (c + 0.1 * std, c + 30 * std)):
+            for _ in range(5):
+                u = uniform_open(s.copy())
+                got = truncated_normal(s, c, std, lo, hi, False)
+                assert got == _truncated_normal_in_full(u, c, std, lo, hi), (c, lo, hi, u)
