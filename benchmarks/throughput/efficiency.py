@@ -43,6 +43,10 @@ from benchmarks.throughput.targets import EFFICIENCY_N, EFFICIENCY_THREADS, QUIC
 
 ALGORITHM = "biobjective_ee"
 MEMORY_HEADROOM = 2.0  # bytes needed per byte of engine state (policy arrays, scratch, the process)
+# ticks per timed run of a large swarm at least: a user runs whole episodes, and a run of fewer
+# than SPACE_ORDER_MIN_RUN_TICKS ticks (16) stays in index order (entering and leaving the space
+# order costs about one tick at N = 1,000,000)
+EFFICIENCY_MIN_TICKS = 20
 
 
 def robot_ticks_per_s(row: dict[str, Any]) -> float:
@@ -124,7 +128,7 @@ def run_efficiency(*, quick: bool = False, seconds: float | None = None,
             continue
         note(f"efficiency N={n}")
         real = measure_real_time(n, ALGORITHM, seconds=2 * secs if n == REAL_TIME_N else secs,
-                                 min_ticks=3, threads=EFFICIENCY_THREADS)
+                                 min_ticks=EFFICIENCY_MIN_TICKS, threads=EFFICIENCY_THREADS)
         rows += [real, efficiency_row(real, in_cache)]
         if n == REAL_TIME_N or (quick and n == QUICK_EFFICIENCY_N[-1]):
             rows.append(real_time_scaled_row(real))

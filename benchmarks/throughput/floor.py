@@ -45,7 +45,14 @@ from swarm_ta_env.sim.comms import measure_broadcast_env
 from swarm_ta_env.sim.engine import SwarmEngine
 from swarm_ta_env.sim.grid import build_grid, copy_positions, update_grid
 from swarm_ta_env.sim.kernels import apply_env, clocks_env, motion_env, record_env
-from swarm_ta_env.sim.state import SCRATCH_FIELDS, BatchArrays, env_of, landscape_of, params_of
+from swarm_ta_env.sim.state import (
+    SCRATCH_FIELDS,
+    BatchArrays,
+    Grid,
+    env_of,
+    landscape_of,
+    params_of,
+)
 from swarm_ta_env.sim.threaded.parallel import (
     clock_draws,
     countdown_range,
@@ -54,11 +61,24 @@ from swarm_ta_env.sim.threaded.parallel import (
     motion_draws_all,
     motion_steps_range,
 )
+from swarm_ta_env.sim.threaded.space_order import (
+    copy_positions_slots,
+    enter_space_order,
+    leave_space_order,
+    mark_draws,
+    motion_draws_slots,
+    rebuild_grid_slots,
+    resort,
+    update_grid_slots,
+)
 from swarm_ta_env.sim.ticks import policy_act, policy_env
 
 SERIAL_PHASES = ("motion", "grid", "clocks", "measure+messages", "policy", "apply", "record")
 THREADED_PHASES = ("motion steps", "motion draws", "grid update", "positions+countdown",
-                   "clock draws", "measure+messages", "policy", "apply", "record")
+                   "re-sort", "clock draws", "measure+messages", "policy", "apply", "record",
+                   "enter+leave")
+"""The threaded form's phases; the last, the space order's permutations on entering and
+leaving a run, is per call, not per tick (0 in index order)."""
 
 
 @intrinsic
@@ -153,65 +173,100 @@ def run_serial_phased(pol, t0, t1, out, acc, *arrays):
 
 
 @njit(cache=True, parallel=True)
-def _steps_par(r, p, g, tick, need, rest, n_chunks):
-    n = need.shape[0]
+def _steps_par(r, p, g, tick, w, n_chunks, ordered):
+    n = w.need.shape[0]
     for t in prange(n_chunks):
-        motion_steps_range(r, p, g, tick, need, rest, (t * n) // n_chunks,
-                           ((t + 1) * n) // n_chunks)
+        lo = (t * n) // n_chunks
+        hi = ((t + 1) * n) // n_chunks
+        motion_steps_range(r, p, g, tick, w.need, w.rest, lo, hi)
+        if ordered:
+            mark_draws(w.need, w.robot_of, w.need_robot, lo, hi)
 
 
 @njit(cache=True, parallel=True)
-def _positions_countdown_par(r, g, p, tick, fires, n_chunks):
+def _positions_countdown_par(r, g, p, tick, fires, n_chunks, w, ordered):
     n = fires.shape[0]
     for t in prange(n_chunks):
         lo = (t * n) // n_chunks
         hi = ((t + 1) * n) // n_chunks
-        copy_positions(r, g, lo, hi)
+        if ordered:
+            copy_positions_slots(r, g, w.slot_items, lo, hi)
+        else:
+            copy_positions(r, g, lo, hi)
         countdown_range(r, p, tick, fires, lo, hi)
 
 
 @njit(cache=True)
-def _threaded(s, p, land, t0, t1, pol, out, n_threads, acc):
-    """run_ticks_par's steps, in sequence, cycles per phase into acc[q] (THREADED_PHASES)."""
+def _threaded(s, p, land, t0, t1, pol, out, n_threads, acc, sort_every):
+    """run_ticks_par's steps, in sequence, cycles per phase into acc[q] (THREADED_PHASES);
+    ``sort_every`` > 0: the motion fields in space order, as run_ticks_par keeps them."""
     n = s.fires.shape[0]
-    w = make_scratch(n, n_threads)
+    ordered = sort_every > 0
+    w = make_scratch(n, n_threads, ordered)
     nc = w.bufs.shape[0]
     r, g = s.robots, s.grid
     stamps = acc[acc.shape[0] // 2:]
+    n_ph = acc.shape[0] // 2 - 1
+    mg = Grid(g.start, w.slot_items, g.cell_of, g.buf, g.x, g.y) if ordered else g
+    c0 = cycles()
+    if ordered:
+        enter_space_order(r, g, w.slot_of, w.robot_of, w.slot_items, w.slot_cell, w.tmp, nc)
+    acc[n_ph - 1] += cycles() - c0
+    since = 0
     for k in range(t0, t1):
         stamps[0] = cycles()
-        _steps_par(r, p, g, k, w.need, w.rest, nc)
+        _steps_par(r, p, mg, k, w, nc, ordered)
         stamps[1] = cycles()
-        motion_draws_all(r, p, g, s.rng, w.need)
+        if ordered:
+            motion_draws_slots(r, p, mg, s.rng, w.need_robot, w.slot_of)
+        else:
+            motion_draws_all(r, p, g, s.rng, w.need)
         stamps[2] = cycles()
-        if k == t0:
+        if k == t0 and ordered:
+            rebuild_grid_slots(r, p, g, w.slot_of, w.robot_of, w.slot_items, w.slot_cell)
+        elif k == t0:
             build_grid(r, p, g)
+        elif ordered:
+            update_grid_slots(r, p, g, w.slot_of, w.robot_of, w.slot_items, w.slot_cell,
+                              w.movers, w.old_cells, w.cells, w.items2, w.slots2)
         else:
             update_grid(r, p, g, w.movers, w.old_cells, w.cells, w.items2)
         stamps[3] = cycles()
-        _positions_countdown_par(r, g, p, k, s.fires, nc)
+        _positions_countdown_par(r, g, p, k, s.fires, nc, w, ordered)
         stamps[4] = cycles()
+        since += 1
+        if ordered and since >= sort_every:
+            resort(r, g, w.slot_of, w.robot_of, w.slot_items, w.slot_cell, w.tmp, nc)
+            since = 0
+        stamps[5] = cycles()
         nf = clock_draws(p, s.fires, s.rng, w.fire_idx, w.words)
         s.metrics[L.MT_LOOPS] += nf
-        stamps[5] = cycles()
-        s.metrics[L.MT_OVERFLOW] += measure_broadcast_par(s, p, land, w.fire_idx, nf, w.bufs, w.words)
         stamps[6] = cycles()
-        _decide_apply_record(pol, s, p, land, k, out, acc, 6)
+        s.metrics[L.MT_OVERFLOW] += measure_broadcast_par(s, p, land, w.fire_idx, nf, w.bufs,
+                                                          w.words, w.slot_of)
+        stamps[7] = cycles()
+        _decide_apply_record(pol, s, p, land, k, out, acc, 7)
+        acc[n_ph - 1] -= stamps[n_ph] - stamps[n_ph - 1]  # no lap for the per-call phase
+    c0 = cycles()
+    if ordered:
+        leave_space_order(r, w.slot_of, w.tmp, nc)
+    acc[n_ph - 1] += cycles() - c0
 
 
 @njit(cache=True, _nrt=False)
-def _threaded_env(arrays, pol, t0, t1, out, n_threads, acc):
+def _threaded_env(arrays, pol, t0, t1, out, n_threads, acc, sort_every):
     st = BatchArrays(*arrays)
     _threaded(env_of(st, 0), params_of(st.params[0]), landscape_of(st, 0, True), t0, t1,
-              policy_env(pol, 0), out[0], n_threads, acc)
+              policy_env(pol, 0), out[0], n_threads, acc, sort_every)
     st.ticks[0] = t1
 
 
 @njit(cache=True)
-def run_threaded_phased(pol, t0, t1, out, n_threads, acc, *arrays):
+def run_threaded_phased(pol, t0, t1, out, n_threads, acc, sort_every, *arrays):
     """One swarm (B = 1) on ``n_threads`` threads, phase by phase (acc: an
-    :func:`_accumulator` of 9 phases)."""
-    _threaded_env(arrays, pol, t0, t1, out, n_threads, acc)
+    :func:`_accumulator` of len(THREADED_PHASES) phases), the motion fields in space order
+    re-sorted every ``sort_every`` ticks (0: index order)."""
+    _threaded_env(arrays, pol, t0, t1, out, n_threads, acc, sort_every)
 
 
 def _engine(n_robots: int, n_envs: int, algorithm: str, seed: int) -> tuple[SwarmEngine, Any]:
@@ -256,7 +311,8 @@ def phase_rows(n_robots: int = 100_000, n_envs: int = 1, algorithm: str = "biobj
         used = numba.get_num_threads()
         if threaded:
             phased.run(pb, warm_ticks)
-            run_threaded_phased(pb, warm_ticks, warm_ticks + ticks, out, used, acc, *args)
+            run_threaded_phased(pb, warm_ticks, warm_ticks + ticks, out, used, acc,
+                                phased.sort_every_ticks, *args)
         else:
             if used > 1 and n_envs > 1:  # the serial form runs on one thread: time the plain
                 numba.set_num_threads(1)  # run on one as well
@@ -317,14 +373,19 @@ def relabel_in_space_order(engine: SwarmEngine, policy_state: np.ndarray) -> np.
 
 def space_order_gain(n_robots: int = 100_000, algorithm: str = "biobjective_ee", *,
                      ticks: int = 50, rounds: int = 4, warm_ticks: int = 20,
-                     stripes: int | None = None, seed: int = 0) -> list[dict[str, Any]]:
+                     stripes: int | None = None, seed: int = 0,
+                     sort_every: int = 0) -> list[dict[str, Any]]:
     """Phase costs of one large swarm (threaded form) in index order and after
     :func:`relabel_in_space_order`, ``rounds`` x ``ticks`` ticks each, alternating (so the
     host's drift falls on both; ``stripes``: the parallel steps' chunks, default numba's
     thread count; 1 runs the threaded kernels on one thread, which keeps a busy host's
     scheduling out of the comparison): rows ``floor/space_order/{algorithm}/N{N}/{phase}`` with
-    ``index_ns``, ``space_ns`` (per robot-tick) and ``ratio`` (space / index)."""
+    ``index_ns``, ``space_ns`` (per robot-tick) and ``ratio`` (space / index). The upper bound
+    of what a stored order can give. ``sort_every`` > 0 times the stored order instead (the
+    engine's own, :mod:`swarm_ta_env.sim.threaded.space_order`, re-sorted every ``sort_every``
+    ticks, entered and left once per round): rows ``floor/stored_order/...``."""
     check_range("rounds", rounds, 1, integer=True)
+    check_range("sort_every", sort_every, 0, integer=True)
     runs = []
     for relabel in (False, True):
         engine, policy = _engine(n_robots, 1, algorithm, seed)
@@ -333,15 +394,16 @@ def space_order_gain(n_robots: int = 100_000, algorithm: str = "biobjective_ee",
                              "more than one numba thread)")
         pol = policy.compiled()
         engine.run(pol, warm_ticks)
-        if relabel:
+        if relabel and sort_every == 0:
             relabel_in_space_order(engine, pol.ps)
         runs.append((engine, pol, _accumulator(len(THREADED_PHASES))))
     out = np.zeros((1, 3, n_robots))
     used = numba.get_num_threads() if stripes is None else int(stripes)
     for q in range(rounds):
-        for engine, pol, acc in (runs if q % 2 == 0 else runs[::-1]):
+        for a, (engine, pol, acc) in (enumerate(runs) if q % 2 == 0 else list(enumerate(runs))[::-1]):
             t0 = warm_ticks + q * ticks
-            run_threaded_phased(pol, t0, t0 + ticks, out, used, acc, *engine.state.arrays())
+            run_threaded_phased(pol, t0, t0 + ticks, out, used, acc, sort_every if a else 0,
+                                *engine.state.arrays())
     per_ns = cycles_per_ns()
     scale = 1.0 / (per_ns * n_robots * ticks * rounds)
     n_ph = len(THREADED_PHASES)
@@ -349,8 +411,11 @@ def space_order_gain(n_robots: int = 100_000, algorithm: str = "biobjective_ee",
     rows = []
     for name, a, b in [*zip(THREADED_PHASES, idx_ns, sp_ns, strict=True),
                        ("total", idx_ns.sum(), sp_ns.sum())]:
-        rows.append(result_row(f"floor/space_order/{algorithm}/N{n_robots}/{name}",
-                               f"phase {name}, robots renumbered in space order", path="fused", B=1,
+        kind = "stored_order" if sort_every else "space_order"
+        how = f"stored in space order, re-sorted every {sort_every} ticks" if sort_every else \
+            "renumbered in space order"
+        rows.append(result_row(f"floor/{kind}/{algorithm}/N{n_robots}/{name}",
+                               f"phase {name}, robots {how}", path="fused", B=1,
                                N=n_robots, rate=1e9 / b if b > 0 else 0.0, unit="robot-ticks/s",
                                wall_s=float(b) * n_robots * ticks * rounds * 1e-9, cpu_s=0.0,
                                threads=used, phase=name, index_ns=float(a), space_ns=float(b),
@@ -370,9 +435,12 @@ def main(argv: list[str] | None = None) -> int:
                     help="--space-order: chunks of the parallel steps (1: one thread)")
     ap.add_argument("--space-order", action="store_true",
                     help="phase costs in index order against robots renumbered in space order")
+    ap.add_argument("--sort-every", type=int, default=0,
+                    help="--space-order: time the stored space order, re-sorted every K ticks")
     a = ap.parse_args(argv)
     if a.space_order:
-        for r in space_order_gain(a.n_robots, a.algorithm, ticks=a.ticks, stripes=a.stripes):
+        for r in space_order_gain(a.n_robots, a.algorithm, ticks=a.ticks, stripes=a.stripes,
+                                  sort_every=a.sort_every):
             print(f"{r['name']:<64} index {r['index_ns']:8.2f}  space {r['space_ns']:8.2f} "
                   f"ns/robot-tick  ratio {r['ratio']:.3f}")
         return 0

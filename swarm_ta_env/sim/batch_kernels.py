@@ -172,18 +172,20 @@ def begin_tick_one_par(b, compiled, n_threads, *arrays):
 
 
 @njit(cache=True, _nrt=False)
-def _run_par(arrays, b, pol, stop, out, n_threads):
+def _run_par(arrays, b, pol, stop, out, n_threads, sort_every):
     st = BatchArrays(*arrays)
     run_ticks_par(env_of(st, b), params_of(st.params[b]), landscape_of(st, b, True), st.ticks[b],
-                  stop, policy_env(pol, b), out[b], n_threads)
+                  stop, policy_env(pol, b), out[b], n_threads, sort_every)
     st.ticks[b] = max(st.ticks[b], stop)
 
 
 @njit(cache=True)
-def run_one_par(b, pol, stop, out, n_threads, *arrays):
+def run_one_par(b, pol, stop, out, n_threads, sort_every, *arrays):
     """:func:`run_batch` for environment ``b`` alone, its robots split over ``n_threads``
-    threads (:mod:`swarm_ta_env.sim.threaded.parallel`; the same results)."""
-    _run_par(arrays, b, pol, stop, out, n_threads)
+    threads (:mod:`swarm_ta_env.sim.threaded.parallel`; the same results), the motion fields in
+    space order re-sorted every ``sort_every`` ticks (0: index order;
+    :mod:`swarm_ta_env.sim.threaded.space_order`)."""
+    _run_par(arrays, b, pol, stop, out, n_threads, sort_every)
 
 
 class Launcher:

@@ -35,6 +35,11 @@ from swarm_ta_env.sim import layout as L
 from swarm_ta_env.sim.metrics import episode_metrics
 from swarm_ta_env.sim.rng import seed_states
 from swarm_ta_env.sim.state import PARAM_SLOTS, EngineState, Params, params_row
+from swarm_ta_env.sim.threaded.space_order import (
+    SORT_EVERY_TICKS,
+    SPACE_ORDER_MIN_ROBOTS,
+    SPACE_ORDER_MIN_RUN_TICKS,
+)
 from swarm_ta_env.sim.ticks import check_policy
 
 _EMPTY_TABLE = np.zeros((1, 3), dtype=np.float64)
@@ -74,12 +79,23 @@ class SwarmEngine:
             than one thread is set. Results are bit-identical either way; this only chooses
             the faster path (below about 2,000 robots the thread launches cost more than they
             save; measured in ``benchmarks/throughput``).
+        sort_every_ticks: on that threaded path, :meth:`run` keeps the robots' motion fields
+            in space order (cell order), re-sorted every this many ticks
+            (:mod:`swarm_ta_env.sim.threaded.space_order`); 0 keeps index order. Default
+            (None): :data:`~swarm_ta_env.sim.threaded.space_order.SORT_EVERY_TICKS` from
+            :data:`~swarm_ta_env.sim.threaded.space_order.SPACE_ORDER_MIN_ROBOTS` robots on, 0
+            below; a run of fewer than
+            :data:`~swarm_ta_env.sim.threaded.space_order.SPACE_ORDER_MIN_RUN_TICKS` ticks
+            stays in index order. Results are bit-identical either way, and every view stays
+            in robot-index order (the fields are back in index order when :meth:`run`
+            returns).
     """
 
     def __init__(self, world: WorldConfig | None = None, scenario: str | Scenario = "scenario1",
                  w: float = 0.5, n_envs: int = 1, *, record_series: bool = False,
                  record_genomes: bool = False,
-                 intra_env_min_robots: int = INTRA_ENV_MIN_ROBOTS) -> None:
+                 intra_env_min_robots: int = INTRA_ENV_MIN_ROBOTS,
+                 sort_every_ticks: int | None = None) -> None:
         self.world = world if world is not None else WorldConfig()
         if not isinstance(self.world, WorldConfig):
             raise ValueError(f"world must be a WorldConfig, got {type(self.world).__name__}")
@@ -91,6 +107,10 @@ class SwarmEngine:
         self.n_envs = int(n_envs)
         self.intra_env_min_robots = int(intra_env_min_robots)
         self.n_robots = self.world.n_robots
+        if sort_every_ticks is None:
+            sort_every_ticks = SORT_EVERY_TICKS if self.n_robots >= SPACE_ORDER_MIN_ROBOTS else 0
+        check_range("sort_every_ticks", sort_every_ticks, 0, integer=True)
+        self.sort_every_ticks = int(sort_every_ticks)
         self.n_ticks = self.world.n_ticks
         self.compiled = self.scenario.compiled
         f, g = self.scenario.f, self.scenario.g
@@ -122,6 +142,7 @@ class SwarmEngine:
         return state
 
     def __setstate__(self, state: dict[str, Any]) -> None:
+        state.setdefault("sort_every_ticks", 0)  # pickled before space order existed
         self.__dict__.update(state)
         self.state = self.state.realigned()
         self._args = self.state.arrays()
@@ -233,7 +254,9 @@ class SwarmEngine:
             raise RuntimeError(f"cannot run from tick {self.tick} to {stop} (in a tick, not reset, "
                                f"or past the episode's {self.n_ticks} ticks)")
         if self.intra_env:
-            BK.run_one_par(0, policy, stop, self._out, numba.get_num_threads(), *self._args)
+            sort = self.sort_every_ticks if stop - low >= SPACE_ORDER_MIN_RUN_TICKS else 0
+            BK.run_one_par(0, policy, stop, self._out, numba.get_num_threads(), sort,
+                           *self._args)
         else:
             BK.run_batch(self._all, policy, stop, self._out, *self._args)
         self._tick = max(self._tick, stop)

@@ -64,6 +64,7 @@ from swarm_ta_env.sim.kernels import (
 from swarm_ta_env.sim.rng import next_u64, normal, uniform_of_word
 from swarm_ta_env.sim.state import EnvState, Grid, Landscape, Params, Robots
 from swarm_ta_env.sim.threaded.cache_hints import prefetch
+from swarm_ta_env.sim.threaded.space_order import N_MOTION
 
 PARALLEL_MODEL = MESSAGE_MODELS["inbox"].code  # the message model whose step 4 runs in parallel here
 _AHEAD = 16  # senders (robots) of prefetch distance (at N = 100,000: 15% off the measurement)
@@ -199,14 +200,16 @@ def _deliver(i: int, receivers: np.ndarray, n: int, m: np.ndarray, count: np.nda
 
 @njit(cache=True, parallel=True, _nrt=True)
 def measure_broadcast_par(s: EnvState, p: Params, land: Landscape, fire_idx: np.ndarray, nf: int,
-                          bufs: np.ndarray, words: np.ndarray) -> int:
+                          bufs: np.ndarray, words: np.ndarray, slot_of: np.ndarray) -> int:
     """Steps 4a + 4b (:func:`swarm_ta_env.sim.comms.measure_broadcast_env`, "inbox" model, compiled
     landscape) for the ``nf`` firing robots ``fire_idx[:nf]``, in stripes of cell columns, one
     per row of the int32[T, 3, N] scratch ``bufs``; returns the messages dropped. Each thread
     also adds the clock increments (:func:`clock_values`) of a share of the firing robots
     (``words``: their raw draws), which nothing here reads. A sender's
     messages are delivered after the next sender's gather, so that the receivers' inbox rows
-    (prefetched meanwhile) are in cache when written; deliveries keep the senders' order."""
+    (prefetched meanwhile) are in cache when written; deliveries keep the senders' order.
+    Robot i's position is at ``pos_x[slot_of[i]]`` (the motion fields in space order:
+    :mod:`swarm_ta_env.sim.threaded.space_order`; the identity otherwise)."""
     r, g, box, rng = s.robots, s.grid, s.inbox, s.rng
     genome, xbar_local, n_in_range, pi = r.genome, r.xbar_local, r.n_in_range, r.pi
     noise_f, noise_g, msg_y, msg_rho = r.noise_f, r.noise_g, r.msg_y, r.msg_rho
@@ -243,8 +246,8 @@ def measure_broadcast_par(s: EnvState, p: Params, land: Landscape, fire_idx: np.
                 nxt = fire_idx[a + _AHEAD]
                 cn = cell_of[nxt] // ncx
                 if lo - 1 <= cn <= hi:  # one this stripe will visit
-                    prefetch(px, nxt)
-                    prefetch(py, nxt)
+                    prefetch(px, slot_of[nxt])
+                    prefetch(py, slot_of[nxt])
                     prefetch(genome, nxt)
                     prefetch(count, nxt)
                     _hint_block(cell_of[nxt], ncx, cs, ci, grid_x, grid_y, False)
@@ -256,7 +259,7 @@ def measure_broadcast_par(s: EnvState, p: Params, land: Landscape, fire_idx: np.
             cx = cell_of[i] // ncx
             if cx < lo - 1 or cx > hi:  # its 3 x 3 block misses the stripe
                 continue
-            k = gather(px, py, grid_x, grid_y, p, cs, ci, i, comm_r, buf)
+            k = gather(px, py, grid_x, grid_y, p, cs, ci, slot_of[i], comm_r, buf)  # ascending robots
             xbar = local_mean(genome, buf, k)
             pv = measured_pi(land, w, genome[i], xbar, noise_f[i], noise_g[i])
             gx, yv, rv = genome[i], msg_y[i], msg_rho[i]
@@ -311,7 +314,11 @@ class Scratch(NamedTuple):
     (:func:`swarm_ta_env.sim.grid.update_grid`), and ``claim`` int64[8], the counter of the chunks
     of motion steps that the threads hand out among themselves
     (:func:`swarm_ta_env.sim.threaded.pipeline.claim_motion_steps`; element 0; the other seven keep other
-    data off most of its cache line)."""
+    data off most of its cache line); the space order's
+    (:mod:`swarm_ta_env.sim.threaded.space_order`) ``slot_of`` int32[N] (the identity until a
+    run enters space order), and, only when made ``ordered`` (else empty), ``robot_of``,
+    ``slot_items``, ``slot_cell``, ``slots2`` int32[N], ``need_robot`` int8[N] (zeros) and
+    ``tmp`` float64[N_MOTION, N]."""
 
     need: np.ndarray
     rest: np.ndarray
@@ -323,17 +330,30 @@ class Scratch(NamedTuple):
     cells: np.ndarray
     items2: np.ndarray
     claim: np.ndarray
+    slot_of: np.ndarray
+    robot_of: np.ndarray
+    slot_items: np.ndarray
+    slot_cell: np.ndarray
+    slots2: np.ndarray
+    need_robot: np.ndarray
+    tmp: np.ndarray
 
 
 @njit(cache=True, _nrt=True)
-def make_scratch(n: int, n_threads: int) -> Scratch:
+def make_scratch(n: int, n_threads: int, ordered: bool) -> Scratch:
+    """The scratch of a tick of N = ``n`` robots on ``n_threads`` stripes (``ordered``: with
+    the space order's arrays)."""
+    m = n if ordered else 0
     return Scratch(np.empty(n, dtype=np.int8), np.empty(n, dtype=np.int32),
                    np.empty(n, dtype=np.int32),
                    np.empty(n, dtype=np.uint64),
                    np.empty((max(n_threads, 1), 3, n), dtype=np.int32),
                    np.empty(n, dtype=np.int32), np.empty(n, dtype=np.int32),
                    np.empty(2 * n, dtype=np.int32), np.empty(n, dtype=np.int32),
-                   np.zeros(8, dtype=np.int64))
+                   np.zeros(8, dtype=np.int64), np.arange(n).astype(np.int32),
+                   np.empty(m, dtype=np.int32), np.empty(m, dtype=np.int32),
+                   np.empty(m, dtype=np.int32), np.empty(m, dtype=np.int32),
+                   np.zeros(m, dtype=np.int8), np.empty((N_MOTION, m)))
 
 
 @njit(cache=True, _nrt=True)
@@ -357,7 +377,7 @@ def fire_and_measure(s: EnvState, p: Params, land: Landscape, tick: int, w: Scra
     s.metrics[L.MT_LOOPS] += nf
     if land.compiled and p.message_model == PARALLEL_MODEL:
         s.metrics[L.MT_OVERFLOW] += measure_broadcast_par(s, p, land, w.fire_idx, nf, w.bufs,
-                                                          w.words)
+                                                          w.words, w.slot_of)
         return nf
     clock_values_par(r, p, w.fire_idx, w.words, nf, n_chunks)
     if land.compiled:
@@ -371,4 +391,4 @@ def fire_and_measure(s: EnvState, p: Params, land: Landscape, tick: int, w: Scra
 def begin_tick_par(s: EnvState, p: Params, land: Landscape, tick: int, n_threads: int) -> None:
     """Steps 1-4 of tick ``tick`` (:func:`swarm_ta_env.sim.kernels.begin_tick_env`), in parallel
     (``n_threads``: numba's thread count, the number of stripes)."""
-    begin_steps(s, p, land, tick, make_scratch(s.fires.shape[0], n_threads))
+    begin_steps(s, p, land, tick, make_scratch(s.fires.shape[0], n_threads, False))

@@ -97,7 +97,7 @@ def _fused_state(world: WorldConfig, algorithm: str, scenario: str, n_threads: i
     if n_threads is None:
         BK.run_batch(engine._all, rec, engine.n_ticks, engine._out, *engine.state.arrays())
     else:
-        BK.run_one_par(0, rec, engine.n_ticks, engine._out, n_threads, *engine.state.arrays())
+        BK.run_one_par(0, rec, engine.n_ticks, engine._out, n_threads, 0, *engine.state.arrays())
     return {**_state_arrays(engine), "policy_state": policy.state.copy(), "policy_rng": policy.rng.copy()}
 
 
