@@ -41,9 +41,9 @@ from agents.registry import make_policy
 from benchmarks.throughput.harness import result_row
 from swarm_ta_env.config import WorldConfig, check_range
 from swarm_ta_env.sim import layout as L
-from swarm_ta_env.sim.comms import measure_broadcast_env
+from swarm_ta_env.sim.comms import measure_broadcast_inlined
 from swarm_ta_env.sim.engine import SwarmEngine
-from swarm_ta_env.sim.grid import build_grid, copy_positions, update_grid
+from swarm_ta_env.sim.grid import build_grid, copy_positions, refresh_grid, update_grid
 from swarm_ta_env.sim.kernels import apply_env, clocks_env, motion_env, record_env
 from swarm_ta_env.sim.state import (
     SCRATCH_FIELDS,
@@ -153,11 +153,11 @@ def _serial_env(arrays, b, pol, t0, t1, out, acc):
         stamps[0] = cycles()
         motion_env(r, p, s.grid, s.rng, k)
         stamps[1] = cycles()
-        build_grid(r, p, s.grid)
+        refresh_grid(r, p, s.grid)
         stamps[2] = cycles()
         s.metrics[L.MT_LOOPS] += clocks_env(r, p, k, s.fires, s.rng)
         stamps[3] = cycles()
-        s.metrics[L.MT_OVERFLOW] += measure_broadcast_env(s, p, land)
+        s.metrics[L.MT_OVERFLOW] += measure_broadcast_inlined(s, p, land)
         stamps[4] = cycles()
         _decide_apply_record(polb, s, p, land, k, ob, acc, 4)
     st.ticks[b] = t1

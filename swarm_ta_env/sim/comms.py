@@ -21,7 +21,7 @@ from numba import njit
 from swarm_ta_env.config import MESSAGE_MODELS
 from swarm_ta_env.scenarios import mixture_value
 from swarm_ta_env.sim import layout as L
-from swarm_ta_env.sim.grid import gather
+from swarm_ta_env.sim.grid import SCAN_MAX, gather, gather_inlined, gather_scan
 from swarm_ta_env.sim.rng import normal
 from swarm_ta_env.sim.state import EnvState, Landscape, Params, Robots
 
@@ -123,12 +123,12 @@ def inbox_model(s: EnvState, p: Params, i: int, k: int) -> int:
     robot of ``s.grid.buf[:k]`` by the slot rule of :func:`deliver_to`; returns the dropped."""
     buf, box = s.grid.buf, s.inbox
     count, sender, msg, last = box.count, box.sender, box.msg, box.last
+    x, pi, y, rho = last[i, L.M_X], last[i, L.M_PI], last[i, L.M_Y], last[i, L.M_RHO]
     dropped = 0
     for a in range(k):
         j = buf[a]
         if j != i:
-            dropped += deliver_to(count, sender, msg, j, i, last[i, L.M_X], last[i, L.M_PI],
-                                  last[i, L.M_Y], last[i, L.M_RHO])
+            dropped += deliver_to(count, sender, msg, j, i, x, pi, y, rho)
     return dropped
 
 
@@ -248,17 +248,32 @@ def broadcast_env(s: EnvState, p: Params) -> int:
 
 @njit(cache=True, _nrt=False)
 def measure_broadcast_env(s: EnvState, p: Params, land: Landscape) -> int:
+    """:func:`measure_broadcast_inlined` as a function of its own, for the callers that count
+    references (inlined into them, the arrays it takes out of ``s`` would be counted)."""
+    return measure_broadcast_inlined(s, p, land)
+
+
+@njit(cache=True, inline="always", _nrt=False)
+def measure_broadcast_inlined(s: EnvState, p: Params, land: Landscape) -> int:
     """Steps 4a + 4b for compiled landscapes with ONE gather per firing robot (a robot's
     message depends only on its own measurement, so measuring and broadcasting robot by robot
-    equals measuring all first); returns the messages dropped."""
+    equals measuring all first); returns the messages dropped. Inlined into the tick: a call
+    passes ``s`` (some 270 words of array records) on the stack, which at N = 20 cost about
+    a third of this step. A swarm of at most :data:`swarm_ta_env.sim.grid.SCAN_MAX` robots and
+    cells gathers by :func:`swarm_ta_env.sim.grid.gather_scan` (the same robots)."""
     model = p.message_model
     r, fires, g, box, rng = s.robots, s.fires, s.grid, s.inbox, s.rng
     px, py, cs, ci, buf = r.pos_x, r.pos_y, g.start, g.items, g.buf
     meas, mfields, last, has_last = _measured(r), _message(r), box.last, box.has_last
     dropped = 0
-    for i in range(fires.shape[0]):
+    n = fires.shape[0]
+    small = n <= SCAN_MAX and p.ncx * p.ncx <= SCAN_MAX
+    for i in range(n):
         if fires[i]:
-            k = gather(px, py, g.x, g.y, p, cs, ci, i, p.comm_r, buf)
+            if small:
+                k = gather_scan(px, py, g.cell_of, p, i, p.comm_r, buf)
+            else:
+                k = gather_inlined(px, py, g.x, g.y, p, cs, ci, i, p.comm_r, buf)
             _measure_one(meas, p, land, rng, buf, i, k, True)
             _record_broadcast(mfields, last, has_last, i)
             dropped += deliver_at_broadcast(model, s, p, i, k)

@@ -1,12 +1,16 @@
 """The neighbour grid: robots bucketed into square cells at least as wide as the
 communication and sensing ranges, so a range query visits a 3 x 3 block of cells and the cost
-per robot does not grow with N at fixed density.
+per robot does not grow with N at fixed density. The serial tick keeps the grid up to date
+with :func:`refresh_grid` (robots rarely change cell) and, in a swarm of at most
+:data:`SCAN_MAX` robots and cells, queries it with :func:`gather_scan` (every robot tested,
+without branches); the results are those of :func:`build_grid` and :func:`gather`.
 """
 
 from __future__ import annotations
 
 import numpy as np
 from numba import njit
+from numba.cpython.unsafe.numbers import trailing_zeros
 
 from swarm_ta_env.sim.state import Grid, Params, Robots
 
@@ -34,17 +38,24 @@ def sort_ascending(a: np.ndarray, n: int) -> None:
 def build_grid(r: Robots, p: Params, g: Grid) -> None:
     """Bucket robots into square cells of width >= max(comm, sense range) (counting sort;
     robots stay in index order inside a cell), with their positions in cell order."""
-    cell_start, cell_items, cell_of, cell_x, cell_y = g.start, g.items, g.cell_of, g.x, g.y
-    px, py = r.pos_x, r.pos_y
+    cell_of, px, py = g.cell_of, r.pos_x, r.pos_y
+    for i in range(px.shape[0]):
+        cell_of[i] = cell_index(p, px[i], py[i])
+    sort_into_cells(px, py, g.start, g.items, cell_of, g.x, g.y, p.ncx * p.ncx)
+
+
+@njit(cache=True, _nrt=False)
+def sort_into_cells(px: np.ndarray, py: np.ndarray, cell_start: np.ndarray,
+                    cell_items: np.ndarray, cell_of: np.ndarray, cell_x: np.ndarray,
+                    cell_y: np.ndarray, ncell: int) -> None:
+    """The rest of :func:`build_grid` once ``cell_of`` holds every robot's cell: the counting
+    sort into ``cell_start`` / ``cell_items`` and the positions in cell order (plain arrays:
+    a call passing the robots' record would copy its 20 arrays)."""
     n = px.shape[0]
-    ncx = p.ncx
-    ncell = ncx * ncx
     for c in range(ncell + 1):
         cell_start[c] = 0
     for i in range(n):
-        c = cell_index(p, px[i], py[i])
-        cell_of[i] = c
-        cell_start[c + 1] += 1
+        cell_start[cell_of[i] + 1] += 1
     for c in range(ncell):
         cell_start[c + 1] += cell_start[c]
     # fill (cell_start[c] runs to the end of cell c), then shift the starts back
@@ -61,10 +72,45 @@ def build_grid(r: Robots, p: Params, g: Grid) -> None:
         cell_y[t] = py[i]
 
 
+@njit(cache=True, inline="always", _nrt=False)
+def refresh_grid(r: Robots, p: Params, g: Grid) -> None:
+    """:func:`build_grid` for a grid that :func:`build_grid` (or this) built for earlier
+    positions of the same robots: the same ``start``, ``items``, ``cell_of``, ``x``, ``y``,
+    bit for bit. When no robot changed cell (at the paper's speed a robot crosses a 0.5 m
+    cell about every 390 ticks: at N = 20 no robot does in 96 % of the ticks) the cells and
+    their lists are kept and only the positions in cell order are copied; otherwise the
+    counting sort runs again. Inlined: a call would pass the 20 arrays of ``r`` on the
+    stack, which at N = 20 costs more than the update itself."""
+    cell_of, items, cell_x, cell_y = g.cell_of, g.items, g.x, g.y
+    px, py = r.pos_x, r.pos_y
+    n = px.shape[0]
+    moved = False
+    for i in range(n):
+        c = cell_index(p, px[i], py[i])
+        moved |= c != cell_of[i]
+        cell_of[i] = c
+    if moved:
+        sort_into_cells(px, py, g.start, items, cell_of, cell_x, cell_y, p.ncx * p.ncx)
+    else:
+        for t in range(n):
+            i = items[t]
+            cell_x[t] = px[i]
+            cell_y[t] = py[i]
+
+
 @njit(cache=True, _nrt=False)
 def gather(px: np.ndarray, py: np.ndarray, cell_x: np.ndarray, cell_y: np.ndarray, p: Params,
            cell_start: np.ndarray, cell_items: np.ndarray, i: int, radius: float,
            buf: np.ndarray) -> int:
+    """:func:`gather_inlined` as a function of its own (for the callers that count
+    references: inlined into them, its array arguments would be counted at every call)."""
+    return gather_inlined(px, py, cell_x, cell_y, p, cell_start, cell_items, i, radius, buf)
+
+
+@njit(cache=True, inline="always", _nrt=False)
+def gather_inlined(px: np.ndarray, py: np.ndarray, cell_x: np.ndarray, cell_y: np.ndarray,
+                   p: Params, cell_start: np.ndarray, cell_items: np.ndarray, i: int,
+                   radius: float, buf: np.ndarray) -> int:
     """Write into ``buf`` the indices (ascending) of the robots whose centre is within
     ``radius`` (inclusive) of robot ``i``'s, ``i`` itself included; return their count.
     ``radius`` must not exceed the cell width. Arrays are one environment's positions, its
@@ -78,17 +124,78 @@ def gather(px: np.ndarray, py: np.ndarray, cell_x: np.ndarray, cell_y: np.ndarra
     cx = min(int(xi / cw), ncx - 1)
     cy = min(int(yi / cw), ncx - 1)
     r2 = radius * radius
-    k = 0
     y0 = max(cy - 1, 0)
     y1 = min(cy + 2, ncx)
-    for gx in range(max(cx - 1, 0), min(cx + 2, ncx)):
-        for t in range(cell_start[gx * ncx + y0], cell_start[gx * ncx + y1]):
-            dx = cell_x[t] - xi
-            dy = cell_y[t] - yi
-            if dx * dx + dy * dy <= r2:
-                buf[k] = cell_items[t]
-                k += 1
+    # the block's columns gx0 .. gx0 + 2 (two at the arena's edge), each one run of slots
+    # a_c .. e_c - 1, scanned as ONE loop over their n_0 + n_1 + n_2 slots (one loop exit
+    # to mispredict instead of three)
+    gx0 = max(cx - 1, 0)
+    cols = min(cx + 2, ncx) - gx0
+    c0 = gx0 * ncx
+    a0 = cell_start[c0 + y0]
+    e0 = cell_start[c0 + y1]
+    a1 = e1 = a2 = e2 = 0
+    if cols > 1:
+        a1 = cell_start[c0 + ncx + y0]
+        e1 = cell_start[c0 + ncx + y1]
+        if cols > 2:
+            a2 = cell_start[c0 + 2 * ncx + y0]
+            e2 = cell_start[c0 + 2 * ncx + y1]
+    n0 = e0 - a0
+    n01 = n0 + e1 - a1
+    jump1 = a1 - e0
+    jump2 = a2 - e1
+    k = 0
+    for u in range(n01 + e2 - a2):
+        t = np.uint64(a0 + u + (jump1 if u >= n0 else 0) + (jump2 if u >= n01 else 0))
+        dx = cell_x[t] - xi
+        dy = cell_y[t] - yi
+        buf[k] = cell_items[t]  # kept if in range (no branch to mispredict)
+        k += dx * dx + dy * dy <= r2
     sort_ascending(buf, k)
+    return k
+
+
+SCAN_MAX = 64  # robots and grid cells up to which :func:`gather_scan` replaces :func:`gather`
+
+
+@njit(cache=True, inline="always", _nrt=False)
+def gather_scan(px: np.ndarray, py: np.ndarray, cell_of: np.ndarray, p: Params, i: int,
+                radius: float, buf: np.ndarray) -> int:
+    """:func:`gather` for a small swarm on a small grid (at most :data:`SCAN_MAX` robots and
+    cells), by testing every robot in index order (so ``buf`` comes out sorted): in robot i's
+    3 x 3 cell block (a bit mask of the block's cells, looked up at each robot's
+    ``cell_of``) and within ``radius``; the same robots as :func:`gather`, which reads them
+    cell by cell and sorts them. The tests make a bit mask of robots (a loop without
+    branches, which the compiler vectorises), then ``buf`` is read off its set bits."""
+    ncx = p.ncx
+    cw = p.cell_w
+    xi = px[i]
+    yi = py[i]
+    cx = min(int(xi / cw), ncx - 1)  # robot i's cell, as gather finds it
+    cy = min(int(yi / cw), ncx - 1)
+    y0 = max(cy - 1, 0)
+    gx0 = max(cx - 1, 0)
+    cols = min(cx + 2, ncx) - gx0
+    rows = min(cy + 2, ncx) - y0
+    run = ((np.uint64(1) << np.uint64(rows)) - np.uint64(1)) << np.uint64(gx0 * ncx + y0)
+    block = run  # bit c: cell c is in the block (its columns: runs of cells ncx apart)
+    if cols > 1:
+        block |= run << np.uint64(ncx)
+    if cols > 2:
+        block |= run << np.uint64(2 * ncx)
+    r2 = radius * radius
+    word = np.uint64(0)
+    for j in range(px.shape[0]):
+        dx = px[j] - xi
+        dy = py[j] - yi
+        inb = (block >> np.uint64(cell_of[j])) & np.uint64(1)
+        word |= (inb & np.uint64(dx * dx + dy * dy <= r2)) << np.uint64(j)
+    k = 0
+    while word != 0:
+        buf[k] = trailing_zeros(word)
+        word &= word - np.uint64(1)
+        k += 1
     return k
 
 

@@ -15,7 +15,7 @@ Order of one tick (tick k takes the world from t = k dt to (k + 1) dt):
      they do not move that tick) or move speed * dt and are clamped into the arena; TURN
      robots rotate, and when their timer ends either go FORWARD (nothing ahead) or draw a
      fresh turn timer, keeping their turning direction.
-  2. the neighbour grid is rebuilt from the new positions;
+  2. the neighbour grid is brought up to the new positions (rebuilt when a robot changed cell);
   3. clocks: async countdowns lose dt; a robot whose countdown is <= 0 fires (at most once)
      and adds one Exp(loop_mean) draw; sync robots fire when k % period_ticks == 0;
   4. each firing robot, in index order, measures Pi_n from the current genomes of the robots
@@ -44,8 +44,13 @@ from numba import njit
 
 from swarm_ta_env.scenarios import mixture_value
 from swarm_ta_env.sim import layout as L
-from swarm_ta_env.sim.comms import broadcast_env, measure_broadcast_env, measure_env
-from swarm_ta_env.sim.grid import build_grid, gather
+from swarm_ta_env.sim.comms import (
+    broadcast_env,
+    measure_broadcast_env,
+    measure_broadcast_inlined,
+    measure_env,
+)
+from swarm_ta_env.sim.grid import build_grid, gather, refresh_grid
 from swarm_ta_env.sim.rng import exponential, uniform_open
 from swarm_ta_env.sim.state import EnvState, Grid, Landscape, Params, Robots
 
@@ -277,7 +282,7 @@ def motion_env(r: Robots, p: Params, g: Grid, rng: np.ndarray, tick: int) -> Non
             motion_draw(ra, p, rng, i, code)
 
 
-@njit(cache=True, _nrt=False)
+@njit(cache=True, inline="always", _nrt=False)
 def clocks_env(r: Robots, p: Params, tick: int, fires: np.ndarray, rng: np.ndarray) -> int:
     """Step 3: which robots' control loops fire this tick; returns how many."""
     n = r.clock.shape[0]
@@ -301,7 +306,7 @@ def clocks_env(r: Robots, p: Params, tick: int, fires: np.ndarray, rng: np.ndarr
     return count
 
 
-@njit(cache=True, _nrt=False)
+@njit(cache=True, inline="always", _nrt=False)
 def apply_env(s: EnvState, land: Landscape, new_x: np.ndarray, new_y: np.ndarray,
               new_rho: np.ndarray) -> None:
     """Step 6a: firing robots adopt the policy's genome and message fields, clear inboxes."""
@@ -319,7 +324,7 @@ def apply_env(s: EnvState, land: Landscape, new_x: np.ndarray, new_y: np.ndarray
             f_cache[i] = mixture_value(ftab, new_x[i])
 
 
-@njit(cache=True, _nrt=False)
+@njit(cache=True, inline="always", _nrt=False)
 def record_env(s: EnvState, p: Params, land: Landscape, g_value: float, col: int) -> None:
     """Step 6b: noise-free L, G, F of the true swarm at column ``col`` (0 = reset);
     ``g_value`` is g(xbar) for a landscape that is not compiled."""
@@ -360,13 +365,16 @@ def record_env(s: EnvState, p: Params, land: Landscape, g_value: float, col: int
 @njit(cache=True, _nrt=False)
 def begin_tick_env(s: EnvState, p: Params, land: Landscape, tick: int) -> None:
     """Steps 1-4 of tick ``tick`` for one environment (step 4b only for compiled landscapes:
-    otherwise Python computes Pi, then :func:`broadcast_env` runs)."""
+    otherwise Python computes Pi, then :func:`broadcast_env` runs). The grid, clocks and
+    measurement steps are inlined here (as apply and record are in :func:`end_tick_env`):
+    numba passes a record as its arrays' fields, on the stack, so a call taking ``s`` copies
+    some 270 words, which at N = 20 cost as much as a step's own work."""
     r = s.robots
     motion_env(r, p, s.grid, s.rng, tick)
-    build_grid(r, p, s.grid)
+    refresh_grid(r, p, s.grid)
     s.metrics[L.MT_LOOPS] += clocks_env(r, p, tick, s.fires, s.rng)
     if land.compiled:
-        s.metrics[L.MT_OVERFLOW] += measure_broadcast_env(s, p, land)
+        s.metrics[L.MT_OVERFLOW] += measure_broadcast_inlined(s, p, land)
     else:
         measure_env(s, p, land)
 
