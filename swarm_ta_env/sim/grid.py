@@ -225,7 +225,17 @@ def update_grid(r: Robots, p: Params, g: Grid, movers: np.ndarray, old_cells: np
         build_grid(r, p, g)
         return
     if nm > 0:
-        _merge_movers(cell_start, cell_items, cell_of, movers, old_cells, cells, items2, nm, ncell)
+        for a in range(1, nm):  # movers by new cell, index order within a cell (stable)
+            v = movers[a]
+            cv = cell_of[v]
+            b = a - 1
+            while b >= 0 and cell_of[movers[b]] > cv:
+                movers[b + 1] = movers[b]
+                b -= 1
+            movers[b + 1] = v
+        none = movers[:0]  # no slots to carry
+        merge_movers(cell_start, cell_items, cell_of, movers, old_cells, cells, items2, nm, ncell,
+                     none, none, none)
 
 
 @njit(cache=True, _nrt=False)
@@ -240,19 +250,16 @@ def copy_positions(r: Robots, g: Grid, lo: int, hi: int) -> None:
 
 
 @njit(cache=True, _nrt=False)
-def _merge_movers(cell_start: np.ndarray, cell_items: np.ndarray, cell_of: np.ndarray,
-                  movers: np.ndarray, old_cells: np.ndarray, cells: np.ndarray,
-                  items2: np.ndarray, nm: int, ncell: int) -> None:
-    """The new ``cell_start`` / ``cell_items`` after ``movers[:nm]`` (index order) left
-    ``old_cells[:nm]`` for ``cell_of[movers]``."""
-    for a in range(1, nm):  # movers by new cell, index order within a cell (stable)
-        v = movers[a]
-        cv = cell_of[v]
-        b = a - 1
-        while b >= 0 and cell_of[movers[b]] > cv:
-            movers[b + 1] = movers[b]
-            b -= 1
-        movers[b + 1] = v
+def merge_movers(cell_start: np.ndarray, cell_items: np.ndarray, cell_of: np.ndarray,
+                 movers: np.ndarray, old_cells: np.ndarray, cells: np.ndarray,
+                 items2: np.ndarray, nm: int, ncell: int, slot_of: np.ndarray,
+                 slot_items: np.ndarray, slots2: np.ndarray) -> None:
+    """The new ``cell_start`` / ``cell_items`` after ``movers[:nm]`` (sorted by new cell, index
+    order within a cell) left ``old_cells[:nm]`` for ``cell_of[movers]``. A grid of a swarm in
+    space order (:mod:`swarm_ta_env.sim.threaded.space_order`) carries each entry's slot along
+    in ``slot_items`` (a mover's from ``slot_of``; ``slots2`` scratch); pass empty arrays for
+    these three otherwise."""
+    carry = slot_items.shape[0] > 0
     na = 0  # the affected cells, ascending and distinct
     for a in range(nm):
         cells[na] = old_cells[a]
@@ -272,6 +279,8 @@ def _merge_movers(cell_start: np.ndarray, cell_items: np.ndarray, cell_of: np.nd
         shift = out - src
         for u in range(src, old_start):  # the unaffected cells before c, moved whole
             items2[u + shift] = cell_items[u]
+            if carry:
+                slots2[u + shift] = slot_items[u]
         for cc in range(prev, c):
             cell_start[cc] += shift
         out += old_start - src
@@ -286,9 +295,13 @@ def _merge_movers(cell_start: np.ndarray, cell_items: np.ndarray, cell_of: np.nd
                 break
             if has_new and (not has_old or movers[q] < cell_items[t]):
                 items2[out] = movers[q]
+                if carry:
+                    slots2[out] = slot_of[movers[q]]
                 q += 1
             else:
                 items2[out] = cell_items[t]
+                if carry:
+                    slots2[out] = slot_items[t]
                 t += 1
             out += 1
         src = old_end
@@ -296,7 +309,11 @@ def _merge_movers(cell_start: np.ndarray, cell_items: np.ndarray, cell_of: np.nd
     shift = out - src
     for u in range(src, cell_items.shape[0]):
         items2[u + shift] = cell_items[u]
+        if carry:
+            slots2[u + shift] = slot_items[u]
     for cc in range(prev, ncell + 1):
         cell_start[cc] += shift
     for u in range(cell_items.shape[0]):
         cell_items[u] = items2[u]
+        if carry:
+            slot_items[u] = slots2[u]

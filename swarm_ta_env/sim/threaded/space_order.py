@@ -32,7 +32,7 @@ from __future__ import annotations
 import numpy as np
 from numba import njit, prange
 
-from swarm_ta_env.sim.grid import cell_index, sort_ascending
+from swarm_ta_env.sim.grid import cell_index, merge_movers
 from swarm_ta_env.sim.kernels import NO_DRAW, motion_arrays, motion_draw
 from swarm_ta_env.sim.state import Grid, Params, Robots
 
@@ -229,7 +229,7 @@ def update_grid_slots(r: Robots, p: Params, g: Grid, slot_of: np.ndarray, robot_
         for t in range(n):
             slot_items[t] = slot_of[items[t]]
         return
-    for a in range(1, nm):  # by (new cell, robot): what _merge_movers' stable sort expects
+    for a in range(1, nm):  # by (new cell, robot): what merge_movers expects
         v = movers[a]
         cv = cell_of[v]
         b = a - 1
@@ -238,8 +238,8 @@ def update_grid_slots(r: Robots, p: Params, g: Grid, slot_of: np.ndarray, robot_
             b -= 1
         movers[b + 1] = v
     if nm > 0:
-        _merge_movers_slots(g.start, g.items, cell_of, movers, old_cells, cells, items2, nm,
-                            p.ncx * p.ncx, slot_of, slot_items, slots2)
+        merge_movers(g.start, g.items, cell_of, movers, old_cells, cells, items2, nm,
+                     p.ncx * p.ncx, slot_of, slot_items, slots2)
 
 
 @njit(cache=True, _nrt=False)
@@ -251,64 +251,3 @@ def copy_positions_slots(r: Robots, g: Grid, slot_items: np.ndarray, lo: int, hi
         s = slot_items[t]
         cell_x[t] = px[s]
         cell_y[t] = py[s]
-
-
-@njit(cache=True, _nrt=False)
-def _merge_movers_slots(cell_start: np.ndarray, cell_items: np.ndarray, cell_of: np.ndarray,
-                        movers: np.ndarray, old_cells: np.ndarray, cells: np.ndarray,
-                        items2: np.ndarray, nm: int, ncell: int, slot_of: np.ndarray,
-                        slot_items: np.ndarray, slots2: np.ndarray) -> None:
-    """:func:`swarm_ta_env.sim.grid._merge_movers` (movers already in (new cell, robot) order)
-    carrying each entry's slot along in ``slot_items`` (a mover's from ``slot_of``)."""
-    na = 0  # the affected cells, ascending and distinct
-    for a in range(nm):
-        cells[na] = old_cells[a]
-        cells[na + 1] = cell_of[movers[a]]
-        na += 2
-    sort_ascending(cells, na)
-    src = 0  # next unread slot of the old items
-    out = 0  # next slot of the new items
-    prev = 0  # first cell not yet renumbered
-    q = 0  # next mover (by new cell)
-    for a in range(na):
-        c = cells[a]
-        if a > 0 and c == cells[a - 1]:
-            continue
-        old_start = cell_start[c]
-        old_end = cell_start[c + 1]
-        shift = out - src
-        for u in range(src, old_start):  # the unaffected cells before c, moved whole
-            items2[u + shift] = cell_items[u]
-            slots2[u + shift] = slot_items[u]
-        for cc in range(prev, c):
-            cell_start[cc] += shift
-        out += old_start - src
-        cell_start[c] = out
-        t = old_start
-        while True:  # merge the stayers and the arrivals of c, by index
-            while t < old_end and cell_of[cell_items[t]] != c:
-                t += 1
-            has_old = t < old_end
-            has_new = q < nm and cell_of[movers[q]] == c
-            if not has_old and not has_new:
-                break
-            if has_new and (not has_old or movers[q] < cell_items[t]):
-                items2[out] = movers[q]
-                slots2[out] = slot_of[movers[q]]
-                q += 1
-            else:
-                items2[out] = cell_items[t]
-                slots2[out] = slot_items[t]
-                t += 1
-            out += 1
-        src = old_end
-        prev = c + 1
-    shift = out - src
-    for u in range(src, cell_items.shape[0]):
-        items2[u + shift] = cell_items[u]
-        slots2[u + shift] = slot_items[u]
-    for cc in range(prev, ncell + 1):
-        cell_start[cc] += shift
-    for u in range(cell_items.shape[0]):
-        cell_items[u] = items2[u]
-        slot_items[u] = slots2[u]
