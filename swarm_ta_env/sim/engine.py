@@ -61,7 +61,10 @@ def build_params(world: WorldConfig, scenario: Scenario, w: float) -> np.ndarray
         init_lo=world.init_genome_low, init_hi=world.init_genome_high))
 
 
-INTRA_ENV_MIN_ROBOTS = 2000  # see SwarmEngine's intra_env_min_robots
+# see SwarmEngine's intra_env_min_robots. One swarm, bi-objective EE, threaded (2 threads) /
+# serial (1 thread) wall time, alternated in one process after the in-cache kernels got faster
+# (issue 24): 1.49 at N = 2,000, 1.03 at 5,000, 0.94 at 10,000, 0.84 at 20,000, 0.72 at 50,000
+INTRA_ENV_MIN_ROBOTS = 10_000
 
 
 class SwarmEngine:
@@ -77,8 +80,8 @@ class SwarmEngine:
         intra_env_min_robots: a batch of ONE environment with at least this many robots
             splits its robots over numba's threads (:mod:`swarm_ta_env.sim.threaded.parallel`) when more
             than one thread is set. Results are bit-identical either way; this only chooses
-            the faster path (below about 2,000 robots the thread launches cost more than they
-            save; measured in ``benchmarks/throughput``).
+            the faster path (below about 10,000 robots the thread launches and the serial
+            parts cost more than they save: :data:`INTRA_ENV_MIN_ROBOTS`).
         sort_every_ticks: on that threaded path, :meth:`run` keeps the robots' motion fields
             in space order (cell order), re-sorted every this many ticks
             (:mod:`swarm_ta_env.sim.threaded.space_order`); 0 keeps index order. Default

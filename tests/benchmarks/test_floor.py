@@ -11,6 +11,7 @@ import pytest
 
 from benchmarks.throughput import floor
 from swarm_ta_env.sim import layout as L
+from swarm_ta_env.sim.engine import INTRA_ENV_MIN_ROBOTS
 
 
 def _phases(rows):
@@ -28,7 +29,8 @@ def test_serial_phases_end_in_the_plain_runs_state_and_add_up():
 
 @pytest.mark.skipif(numba.config.NUMBA_NUM_THREADS < 2, reason="numba was started with one thread")
 def test_threaded_phases_end_in_the_plain_runs_state():
-    rows = floor.phase_rows(2000, 1, "biobjective_ee", ticks=20, warm_ticks=5, threads=2)
+    rows = floor.phase_rows(INTRA_ENV_MIN_ROBOTS, 1, "biobjective_ee", ticks=20, warm_ticks=5,
+                            threads=2)  # the smallest swarm the engine splits over threads
     assert _phases(rows) == [*floor.THREADED_PHASES, "total"]
     assert rows[0]["name"].startswith("floor/threaded/")
 

@@ -18,7 +18,7 @@ from agents.loop import run_episodes
 from agents.registry import make_policy
 from swarm_ta_env.config import WorldConfig
 from swarm_ta_env.sim import batch_kernels as BK
-from swarm_ta_env.sim.engine import SwarmEngine
+from swarm_ta_env.sim.engine import INTRA_ENV_MIN_ROBOTS, SwarmEngine
 from swarm_ta_env.sim.state import SCRATCH_FIELDS
 from tests.swarm_ta_env.sim.test_engine import AGREEMENT_CASES, SEEDS, run_agreement
 
@@ -58,7 +58,7 @@ def _assert_same(a: dict[str, np.ndarray], b: dict[str, np.ndarray], where: str)
 def _engine_run(world: WorldConfig, threads: int,
                 scenario: str = "scenario2_noisy") -> list[dict[str, np.ndarray]]:
     with _Threads(threads):
-        engine = SwarmEngine(world, scenario, 0.5, 1)
+        engine = SwarmEngine(world, scenario, 0.5, 1, intra_env_min_robots=2000)
         assert engine.intra_env == (threads > 1)  # N = 2,000 takes the parallel path on 2 threads
         policy = make_policy("biobjective_ee")
         engine.reset([7])
@@ -154,11 +154,14 @@ def test_parallel_path_matches_reference_exactly(case):
 
 
 def test_when_one_environment_splits_over_the_threads():
-    big = WorldConfig(n_robots=2000, duration_s=0.1)
+    big = WorldConfig(n_robots=INTRA_ENV_MIN_ROBOTS, duration_s=0.1)
     with _Threads(2):
-        assert SwarmEngine(big, "scenario1", 0.5, 1).intra_env  # default threshold: 2,000
+        assert SwarmEngine(big, "scenario1", 0.5, 1).intra_env  # at the default threshold
+        assert not SwarmEngine(big.replace(n_robots=INTRA_ENV_MIN_ROBOTS - 1), "scenario1", 0.5,
+                               1).intra_env  # below it
         assert not SwarmEngine(big, "scenario1", 0.5, 2).intra_env  # a batch: envs in parallel
-        assert not SwarmEngine(big, "scenario1", 0.5, 1, intra_env_min_robots=2001).intra_env
+        assert not SwarmEngine(big, "scenario1", 0.5, 1,
+                               intra_env_min_robots=INTRA_ENV_MIN_ROBOTS + 1).intra_env
         assert SwarmEngine(WorldConfig(n_robots=20), "scenario1", 0.5, 1,
                            intra_env_min_robots=0).intra_env
     with _Threads(1):
