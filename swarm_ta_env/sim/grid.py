@@ -44,14 +44,12 @@ def build_grid(r: Robots, p: Params, g: Grid) -> None:
     sort_into_cells(px, py, g.start, g.items, cell_of, g.x, g.y, p.ncx * p.ncx)
 
 
-@njit(cache=True, _nrt=False)
-def sort_into_cells(px: np.ndarray, py: np.ndarray, cell_start: np.ndarray,
-                    cell_items: np.ndarray, cell_of: np.ndarray, cell_x: np.ndarray,
-                    cell_y: np.ndarray, ncell: int) -> None:
-    """The rest of :func:`build_grid` once ``cell_of`` holds every robot's cell: the counting
-    sort into ``cell_start`` / ``cell_items`` and the positions in cell order (plain arrays:
-    a call passing the robots' record would copy its 20 arrays)."""
-    n = px.shape[0]
+@njit(cache=True, inline="always", _nrt=False)
+def count_sort_cells(cell_of: np.ndarray, cell_start: np.ndarray, cell_items: np.ndarray,
+                     ncell: int) -> None:
+    """``cell_start`` / ``cell_items`` of the robots whose cells are ``cell_of`` (a counting
+    sort: robots stay in index order inside a cell)."""
+    n = cell_of.shape[0]
     for c in range(ncell + 1):
         cell_start[c] = 0
     for i in range(n):
@@ -66,6 +64,17 @@ def sort_into_cells(px: np.ndarray, py: np.ndarray, cell_start: np.ndarray,
     for c in range(ncell, 0, -1):
         cell_start[c] = cell_start[c - 1]
     cell_start[0] = 0
+
+
+@njit(cache=True, _nrt=False)
+def sort_into_cells(px: np.ndarray, py: np.ndarray, cell_start: np.ndarray,
+                    cell_items: np.ndarray, cell_of: np.ndarray, cell_x: np.ndarray,
+                    cell_y: np.ndarray, ncell: int) -> None:
+    """The rest of :func:`build_grid` once ``cell_of`` holds every robot's cell: the counting
+    sort into ``cell_start`` / ``cell_items`` and the positions in cell order (plain arrays:
+    a call passing the robots' record would copy its 20 arrays)."""
+    n = px.shape[0]
+    count_sort_cells(cell_of, cell_start, cell_items, ncell)
     for t in range(n):  # sequential writes (scattered ones would cost twice as much)
         i = cell_items[t]
         cell_x[t] = px[i]

@@ -32,7 +32,7 @@ from __future__ import annotations
 import numpy as np
 from numba import njit, prange
 
-from swarm_ta_env.sim.grid import cell_index, merge_movers
+from swarm_ta_env.sim.grid import cell_index, count_sort_cells, merge_movers
 from swarm_ta_env.sim.kernels import NO_DRAW, motion_arrays, motion_draw
 from swarm_ta_env.sim.state import Grid, Params, Robots
 
@@ -166,27 +166,6 @@ def motion_draws_slots(r: Robots, p: Params, g: Grid, rng: np.ndarray, need_robo
 
 
 @njit(cache=True, _nrt=False)
-def _grid_from_cells(cell_of: np.ndarray, cell_start: np.ndarray, cell_items: np.ndarray,
-                     ncell: int) -> None:
-    """``start`` and ``items`` of :func:`swarm_ta_env.sim.grid.build_grid` from a current
-    ``cell_of`` (counting sort, index order inside a cell)."""
-    n = cell_of.shape[0]
-    for c in range(ncell + 1):
-        cell_start[c] = 0
-    for i in range(n):
-        cell_start[cell_of[i] + 1] += 1
-    for c in range(ncell):
-        cell_start[c + 1] += cell_start[c]
-    for i in range(n):
-        c = cell_of[i]
-        cell_items[cell_start[c]] = i
-        cell_start[c] += 1
-    for c in range(ncell, 0, -1):
-        cell_start[c] = cell_start[c - 1]
-    cell_start[0] = 0
-
-
-@njit(cache=True, _nrt=False)
 def rebuild_grid_slots(r: Robots, p: Params, g: Grid, slot_of: np.ndarray, robot_of: np.ndarray,
                        slot_items: np.ndarray, slot_cell: np.ndarray) -> None:
     """:func:`swarm_ta_env.sim.grid.build_grid` from positions in slot order, and
@@ -196,7 +175,7 @@ def rebuild_grid_slots(r: Robots, p: Params, g: Grid, slot_of: np.ndarray, robot
         c = cell_index(p, px[s], py[s])
         slot_cell[s] = c
         cell_of[robot_of[s]] = c
-    _grid_from_cells(cell_of, g.start, items, p.ncx * p.ncx)
+    count_sort_cells(cell_of, g.start, items, p.ncx * p.ncx)
     for t in range(items.shape[0]):
         slot_items[t] = slot_of[items[t]]
 
@@ -224,7 +203,7 @@ def update_grid_slots(r: Robots, p: Params, g: Grid, slot_of: np.ndarray, robot_
             cell_of[i] = c
             nm += 1
     if nm > n // 16:
-        _grid_from_cells(cell_of, g.start, g.items, p.ncx * p.ncx)
+        count_sort_cells(cell_of, g.start, g.items, p.ncx * p.ncx)
         items = g.items
         for t in range(n):
             slot_items[t] = slot_of[items[t]]
