@@ -20,6 +20,7 @@ from swarm_ta_env.config import WorldConfig
 from swarm_ta_env.sim import batch_kernels as BK
 from swarm_ta_env.sim.engine import INTRA_ENV_MIN_ROBOTS, SwarmEngine
 from swarm_ta_env.sim.state import SCRATCH_FIELDS
+from swarm_ta_env.sim.threaded.limit import thread_limit
 from tests.swarm_ta_env.sim.test_engine import AGREEMENT_CASES, SEEDS, run_agreement
 
 WORLDS = {
@@ -29,20 +30,6 @@ WORLDS = {
 
 pytestmark = pytest.mark.skipif(numba.config.NUMBA_NUM_THREADS < 2,
                                 reason="numba was started with a single thread")
-
-
-class _Threads:
-    """Run a block with numba set to ``n`` threads."""
-
-    def __init__(self, n: int) -> None:
-        self.n = n
-
-    def __enter__(self) -> None:
-        self.old = numba.get_num_threads()
-        numba.set_num_threads(self.n)
-
-    def __exit__(self, *exc: object) -> None:
-        numba.set_num_threads(self.old)
 
 
 def _state_arrays(engine: SwarmEngine) -> dict[str, np.ndarray]:
@@ -57,7 +44,7 @@ def _assert_same(a: dict[str, np.ndarray], b: dict[str, np.ndarray], where: str)
 
 def _engine_run(world: WorldConfig, threads: int,
                 scenario: str = "scenario2_noisy") -> list[dict[str, np.ndarray]]:
-    with _Threads(threads):
+    with thread_limit(threads, torch_threads=None):
         engine = SwarmEngine(world, scenario, 0.5, 1, intra_env_min_robots=2000)
         assert engine.intra_env == (threads > 1)  # N = 2,000 takes the parallel path on 2 threads
         policy = make_policy("biobjective_ee")
@@ -116,7 +103,7 @@ FUSED_CASES = {
 def test_fused_parallel_kernel_equals_serial_for_any_split(case, algorithm):
     world, scenario = FUSED_CASES[case]
     serial = _fused_state(world, algorithm, scenario, None)
-    with _Threads(2):
+    with thread_limit(2, torch_threads=None):
         for n in (1, 2, 3, 5):  # stripes / chunks: 1 is the serial order, 5 > cores
             _assert_same(serial, _fused_state(world, algorithm, scenario, n), f"with {n} stripes")
     assert serial["metrics"][0, 10] > 0  # control loops fired (layout.MT_LOOPS)
@@ -134,7 +121,7 @@ def test_fused_run_is_identical_on_one_and_two_threads(name):
     world = WORLDS[name]
     out = []
     for threads in (1, 2):
-        with _Threads(threads):
+        with thread_limit(threads, torch_threads=None):
             out.append(run_episodes("biobjective_ee", "scenario2_noisy", 0.5, [3], world,
                                     record_series=True, final_genomes=True, optimality_gap=False))
     a, b = out
@@ -148,14 +135,14 @@ def test_parallel_path_matches_reference_exactly(case):
     """Every agreement case of test_engine, one environment on the parallel path (forced at
     these small N), compared field by field with the reference simulator at every tick."""
     world, scenario = AGREEMENT_CASES[case]
-    with _Threads(2):
+    with thread_limit(2, torch_threads=None):
         engine, _ = run_agreement(world, scenario, 0.5, seeds=[SEEDS[0]], intra_env_min_robots=0)
         assert engine.intra_env
 
 
 def test_when_one_environment_splits_over_the_threads():
     big = WorldConfig(n_robots=INTRA_ENV_MIN_ROBOTS, duration_s=0.1)
-    with _Threads(2):
+    with thread_limit(2, torch_threads=None):
         assert SwarmEngine(big, "scenario1", 0.5, 1).intra_env  # at the default threshold
         assert not SwarmEngine(big.replace(n_robots=INTRA_ENV_MIN_ROBOTS - 1), "scenario1", 0.5,
                                1).intra_env  # below it
@@ -164,7 +151,7 @@ def test_when_one_environment_splits_over_the_threads():
                                intra_env_min_robots=INTRA_ENV_MIN_ROBOTS + 1).intra_env
         assert SwarmEngine(WorldConfig(n_robots=20), "scenario1", 0.5, 1,
                            intra_env_min_robots=0).intra_env
-    with _Threads(1):
+    with thread_limit(1, torch_threads=None):
         assert not SwarmEngine(big, "scenario1", 0.5, 1).intra_env
     with pytest.raises(ValueError, match="intra_env_min_robots"):
         SwarmEngine(big, "scenario1", 0.5, 1, intra_env_min_robots=-1)
@@ -175,7 +162,7 @@ def test_run_names_an_unregistered_policy_on_both_paths():
     batch path and on the one-large-swarm path alike; registered ones run."""
     world = WorldConfig(n_robots=50, duration_s=0.05)
     bi = make_policy("biobjective_ee")
-    with _Threads(2):
+    with thread_limit(2, torch_threads=None):
         for n_envs, min_robots in ((2, 2000), (1, 0)):
             engine = SwarmEngine(world, "scenario1", 0.5, n_envs, intra_env_min_robots=min_robots)
             assert engine.intra_env == (n_envs == 1)

@@ -19,6 +19,7 @@ from swarm_ta_env.sim import layout as L
 from swarm_ta_env.sim.engine import SwarmEngine
 from swarm_ta_env.sim.grid import cell_index
 from swarm_ta_env.sim.state import SCRATCH_FIELDS, Grid, params_of, robots_of
+from swarm_ta_env.sim.threaded.limit import thread_limit
 from swarm_ta_env.sim.threaded.space_order import (
     N_MOTION,
     SORT_EVERY_TICKS,
@@ -32,20 +33,6 @@ WORLDS = {
     "paper_density": WorldConfig.at_density(2000, duration_s=0.6),
     "n20000": WorldConfig.at_density(20_000, duration_s=0.3),
 }
-
-
-class _Threads:
-    """Run a block with numba set to ``n`` threads."""
-
-    def __init__(self, n: int) -> None:
-        self.n = n
-
-    def __enter__(self) -> None:
-        self.old = numba.get_num_threads()
-        numba.set_num_threads(self.n)
-
-    def __exit__(self, *exc: object) -> None:
-        numba.set_num_threads(self.old)
 
 
 def _snapshot(engine: SwarmEngine, policy) -> dict[str, np.ndarray]:
@@ -99,7 +86,7 @@ def _scripted_run(world: WorldConfig, sort_every: int, n_threads: int,
 @pytest.mark.parametrize("n_threads", [1, 2])
 def test_space_ordered_runs_equal_index_ordered_runs(name, n_threads):
     world = WORLDS[name]
-    with _Threads(n_threads):
+    with thread_limit(n_threads, torch_threads=None):
         ref = _scripted_run(world, 0, n_threads)
         for k in (1, 7):  # a re-sort every tick, and every 7 ticks
             for q, (a, b) in enumerate(zip(ref, _scripted_run(world, k, n_threads), strict=True)):
@@ -117,7 +104,7 @@ def test_engine_run_with_space_order_on_two_threads(name):
     ``until`` pieces, each re-sorting a few times."""
     world = WORLDS[name]
     out = []
-    with _Threads(2):
+    with thread_limit(2, torch_threads=None):
         for k in (0, 3):
             engine = SwarmEngine(world, "scenario1", 0.5, 1, record_series=True,
                                  intra_env_min_robots=0, sort_every_ticks=k)
@@ -145,7 +132,7 @@ def test_everything_a_caller_sees_stays_in_robot_index_order(speed, sort_every):
     view, observation, state vector, record and metric equals the index-ordered run's."""
     world = _fast_world(2000, speed)
     seen = []
-    with _Threads(2):
+    with thread_limit(2, torch_threads=None):
         for k in (0, sort_every):
             engine = SwarmEngine(world, "scenario2_noisy", 0.5, 1, record_series=True,
                                  record_genomes=True, intra_env_min_robots=0, sort_every_ticks=k)
