@@ -58,7 +58,7 @@ from benchmarks.throughput.estimates import (
     reproduction_episodes,
     scaled_time_row,
 )
-from benchmarks.throughput.harness import host_speed, machine_info, ratio_row, result_row
+from benchmarks.throughput.harness import host_speed, machine_info, ratio_row, result_row, torch_huge_pages
 from benchmarks.throughput.marl import measure_marl
 from benchmarks.throughput.numpy_tick import measure_fused_over_numpy
 from benchmarks.throughput.paths import cost_ratios, measure_engine, measure_grid, measure_policy_cost
@@ -129,6 +129,7 @@ def run_all(*, quick: bool = False, seconds: float | None = None, compile_cold: 
     (default 1.5 s, quick 0.1 s)."""
     secs = (0.1 if quick else 1.5) if seconds is None else seconds
     check_range("seconds", secs, 0, 600)
+    torch_huge_pages()  # before torch's first large allocation: the same allocator for every row
     compile_cold = (not quick) if compile_cold is None else compile_cold
     note = progress or (lambda _m: None)
     load_before = machine_info()["load_avg_1_5_15"]

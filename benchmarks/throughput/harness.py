@@ -30,8 +30,38 @@ def result_row(name: str, what: str, *, path: str, B: int | None, N: int | None,
             "target_kind": "max" if target_max else "min", "met": met, **extra}
 
 
+TORCH_HUGE_PAGES = "THP_MEM_ALLOC_ENABLE"  # PyTorch >= 2.2: CPU allocations >= 2 MiB on huge pages
+THP_MODE_FILE = "/sys/kernel/mm/transparent_hugepage/enabled"
+
+
+def torch_huge_pages(default: str = "1") -> str:
+    """Put PyTorch's CPU allocations of 2 MiB and more on transparent huge pages
+    (``THP_MEM_ALLOC_ENABLE``, read once, at torch's first such allocation), unless the
+    caller's environment already sets the variable; returns the value in force.
+
+    ``env.rollout`` keeps every step and stacks them at the end: for 256 envs x 20 robots
+    that is ~460 MB of fresh memory per 100 steps, and with 4 KiB pages the kernel's page
+    faults and zeroing took about half of the rollout (issue 24). ``swarm-ta bench`` calls this
+    first, so the native env and VMAS, measured in the same process, run under the same
+    allocator; ``THP_MEM_ALLOC_ENABLE=0 swarm-ta bench`` measures the default one."""
+    return os.environ.setdefault(TORCH_HUGE_PAGES, default)
+
+
+def thp_mode(path: str = THP_MODE_FILE) -> str | None:
+    """The kernel's transparent-huge-page mode (the bracketed word of ``path``: "always",
+    "madvise" or "never"), None where the file is missing (not Linux)."""
+    try:
+        with open(path) as fh:
+            text = fh.read()
+    except OSError:
+        return None
+    start, end = text.find("["), text.find("]")
+    return text[start + 1:end] if 0 <= start < end else None
+
+
 def machine_info() -> dict[str, Any]:
-    """Cores, CPU model, numba threads and threading layer, load average, library versions."""
+    """Cores, CPU model, numba threads and threading layer, load average, library versions,
+    the kernel's huge-page mode and PyTorch's huge-page allocation setting."""
     import numba
     import pettingzoo
 
@@ -53,7 +83,8 @@ def machine_info() -> dict[str, Any]:
     return {"cores": os.cpu_count(), "processor": cpu, "numba_threads": numba.get_num_threads(),
             "numba_threading_layer": layer, "load_avg_1_5_15": [round(v, 2) for v in os.getloadavg()],
             "python": platform.python_version(), "numpy": np.__version__, "numba": numba.__version__,
-            "pettingzoo": pettingzoo.__version__, "platform": platform.platform()}
+            "pettingzoo": pettingzoo.__version__, "platform": platform.platform(),
+            "thp_mode": thp_mode(), "torch_thp_alloc": os.environ.get(TORCH_HUGE_PAGES)}
 
 
 def cpu_description(cpuinfo: str, l3: str | None = None) -> str:

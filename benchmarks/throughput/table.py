@@ -90,6 +90,8 @@ def machine_line(mach: dict[str, Any]) -> str:
             f"pettingzoo {mach['pettingzoo']}, python {mach['python']}; load average before/after "
             f"{mach['load_avg_before'][0]:.1f}/{mach['load_avg_1_5_15'][0]:.1f}"
             + (f"; peak RSS {mach['peak_rss_gb']:.1f} GB" if "peak_rss_gb" in mach else "")
+            + (f"; huge pages: kernel {mach['thp_mode']}, torch THP_MEM_ALLOC_ENABLE="
+               f"{mach.get('torch_thp_alloc')}" if "thp_mode" in mach else "")
             + (f"; {mach['date_utc']}" if "date_utc" in mach else ""))
 
 
