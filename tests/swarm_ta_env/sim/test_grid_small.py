@@ -15,17 +15,9 @@ from numba import njit
 from swarm_ta_env.config import WorldConfig
 from swarm_ta_env.sim import layout as L
 from swarm_ta_env.sim.engine import SwarmEngine
-from swarm_ta_env.sim.grid import SCAN_MAX, build_grid, gather, gather_scan, refresh_grid
+from swarm_ta_env.sim.grid import SCAN_MAX, gather, gather_scan, refresh_grid
 from swarm_ta_env.sim.state import BatchArrays, env_of, params_of
-
-GRID = ("cell_start", "cell_items", "cell_of", "cell_x", "cell_y")
-
-
-@njit(_nrt=False)
-def _build(arrays):
-    st = BatchArrays(*arrays)
-    s = env_of(st, 0)
-    build_grid(s.robots, params_of(st.params[0]), s.grid)
+from tests.grid_kernels import GRID, build_env0
 
 
 @njit(_nrt=False)
@@ -87,7 +79,7 @@ def test_gather_scan_equals_gather(n, ncx):
         elif trial > 1:
             R[L.POS_X] = rng.uniform(0, side, n)
             R[L.POS_Y] = rng.uniform(0, side, n)
-        _build(engine.state.arrays())
+        build_env0(engine.state.arrays())
         for radius in (0.5, 0.3, 1e-9):
             counts = _compare_gathers(engine, radius)
             assert np.all(counts >= 1)  # the robot itself
@@ -99,7 +91,7 @@ def test_in_range_but_two_cells_away_is_left_out():
     below = np.nextafter(0.5, 0.0)  # cell 0, 0.5 + half an ulp from 1.0: the distance rounds
     R[L.POS_X] = [below, 1.0, 0.75]  # to 0.5 exactly, but x = 1.0 is in cell 2
     R[L.POS_Y] = [0.1, 0.1, 0.1]
-    _build(engine.state.arrays())
+    build_env0(engine.state.arrays())
     assert (R[L.POS_X, 1] - R[L.POS_X, 0]) ** 2 <= 0.25
     assert list(engine.state.cell_of[0]) == [0, 8, 4]
     counts = _compare_gathers(engine, 0.5)
@@ -130,7 +122,7 @@ def test_refresh_equals_rebuild(n, ncx):
         np.clip(R[L.POS_Y], 0.0, side, out=R[L.POS_Y])
         _refresh(engine.state.arrays())
         got = _grid(engine)
-        _build(engine.state.arrays())
+        build_env0(engine.state.arrays())
         for k, v in _grid(engine).items():
             assert np.array_equal(got[k], v), f"{k} differs from a rebuild"
         changed.append(bool(np.any(before != got["cell_of"])))

@@ -12,15 +12,9 @@ from numba import njit
 from swarm_ta_env.config import WorldConfig
 from swarm_ta_env.sim import layout as L
 from swarm_ta_env.sim.engine import SwarmEngine
-from swarm_ta_env.sim.grid import build_grid, copy_positions, update_grid
+from swarm_ta_env.sim.grid import copy_positions, update_grid
 from swarm_ta_env.sim.state import BatchArrays, env_of, params_of
-
-
-@njit(_nrt=False)
-def _build(arrays):
-    st = BatchArrays(*arrays)
-    s = env_of(st, 0)
-    build_grid(s.robots, params_of(st.params[0]), s.grid)
+from tests.grid_kernels import GRID, build_env0
 
 
 @njit(_nrt=False)
@@ -29,9 +23,6 @@ def _update(arrays, movers, old_cells, cells, items2):
     s = env_of(st, 0)
     update_grid(s.robots, params_of(st.params[0]), s.grid, movers, old_cells, cells, items2)
     copy_positions(s.robots, s.grid, 0, s.grid.items.shape[0])
-
-
-GRID = ("cell_start", "cell_items", "cell_of", "cell_x", "cell_y")
 
 
 def _moved_engine(n: int, side: float, seed: int = 5) -> SwarmEngine:
@@ -51,7 +42,7 @@ def _check(engine: SwarmEngine, move) -> int:
                np.zeros(n, np.int32))
     _update(st.arrays(), *scratch)
     got = {k: getattr(st, k).copy() for k in GRID}
-    _build(st.arrays())
+    build_env0(st.arrays())
     for k in GRID:
         assert np.array_equal(got[k], getattr(st, k)), f"{k} differs from a full rebuild"
     return int(np.sum(before != st.cell_of[0]))
