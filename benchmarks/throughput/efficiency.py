@@ -56,16 +56,18 @@ def robot_ticks_per_s(row: dict[str, Any]) -> float:
 
 def efficiency_row(measured: dict[str, Any], in_cache: dict[str, Any]) -> dict[str, Any]:
     """In-cache ceiling cost / measured cost per robot-tick of one large swarm: ``measured``
-    (a :func:`measure_real_time` row of N robots on T = ``measured["threads"]`` threads) against
-    ``in_cache`` (a one-thread :func:`measure_in_cache` row). As rates: measured robot-ticks/s
-    over T x in-cache robot-ticks/s (unit ``ratio``)."""
-    threads = int(measured["threads"])
+    (a :func:`measure_real_time` row of N robots whose tick is split over T =
+    ``measured["swarm_threads"]`` threads: 1 for a swarm the engine runs on one thread, whatever
+    numba's thread count) against ``in_cache`` (a one-thread :func:`measure_in_cache` row). As
+    rates: measured robot-ticks/s over T x in-cache robot-ticks/s (unit ``ratio``)."""
+    threads = int(measured.get("swarm_threads", measured["threads"]))
+    on = f"{threads} thread" + ("s" if threads > 1 else "")
     n, small = measured["N"], in_cache["N"]
     ceiling = threads * robot_ticks_per_s(in_cache)
     return ratio_row(
         f"efficiency/{measured.get('algorithm', ALGORITHM)}/N{n}",
-        f"efficiency: in-cache ceiling / measured cost, {n:,} robots, {threads} threads",
-        rate_of(f"one swarm of {n:,} robots, {threads} threads", robot_ticks_per_s(measured), "robot-ticks/s",
+        f"efficiency: in-cache ceiling / measured cost, {n:,} robots, {on}",
+        rate_of(f"one swarm of {n:,} robots, {on}", robot_ticks_per_s(measured), "robot-ticks/s",
                 ns_per_robot_tick=measured["ns_per_robot_tick"]),
         rate_of(f"in-cache ceiling: {threads} x one thread at N = {small:,}", ceiling, "robot-ticks/s",
                 ns_per_robot_tick=in_cache["ns_per_robot_tick"] / threads),

@@ -33,6 +33,7 @@ from benchmarks.throughput.harness import host_speed, result_row
 from benchmarks.throughput.paths import measure_engine
 from benchmarks.throughput.targets import TARGET_REAL_TIME_100K
 from swarm_ta_env.config import WorldConfig, check_range
+from swarm_ta_env.sim.engine import splits_over_threads
 
 SCALING_N = (20, 200, 2000, 20_000, 100_000)
 QUICK_SCALING_N = (20, 200, 2000)
@@ -111,7 +112,9 @@ def measure_real_time(n_robots: int = REAL_TIME_N, algorithm: str = "biobjective
     """One swarm of N robots on the fused path: simulated seconds per wall second (``rate``,
     unit ``x real time``), plus its robot-ticks/s and ns per robot-tick, and the host's speed
     just before and after (``host_before``, ``host_after``: :func:`host_speed`), which this
-    memory-bound row depends on most. ``threads``: numba threads (None: as configured)."""
+    memory-bound row depends on most. ``threads``: numba threads (None: as configured);
+    ``swarm_threads``: those the swarm's tick is split over (1 below the engine's
+    ``intra_env_min_robots``: :func:`swarm_ta_env.sim.engine.splits_over_threads`)."""
     row, probes = _one_swarm_probed(n_robots, algorithm, seconds=seconds, min_ticks=min_ticks,
                                     threads=threads)
     dt = WorldConfig().dt_s
@@ -124,6 +127,7 @@ def measure_real_time(n_robots: int = REAL_TIME_N, algorithm: str = "biobjective
                       ticks=row["ticks"],
                       robot_ticks_per_s=row["rate"], ns_per_robot_tick=row["ns_per_robot_tick"],
                       state_gb=row["state_gb"], first_call_s=row["first_call_s"], threads=row["threads"],
+                      swarm_threads=row["threads"] if splits_over_threads(1, n_robots, row["threads"]) else 1,
                       **probes)
 
 

@@ -67,6 +67,14 @@ def build_params(world: WorldConfig, scenario: Scenario, w: float) -> np.ndarray
 INTRA_ENV_MIN_ROBOTS = 10_000
 
 
+def splits_over_threads(n_envs: int, n_robots: int, threads: int,
+                        min_robots: int = INTRA_ENV_MIN_ROBOTS) -> bool:
+    """Whether a tick splits one environment's robots over ``threads`` numba threads (the
+    engine's :attr:`SwarmEngine.intra_env`): a batch of one, at least ``min_robots`` robots,
+    more than one thread. Otherwise each environment runs on one thread."""
+    return n_envs == 1 and n_robots >= min_robots and threads > 1
+
+
 class SwarmEngine:
     """B independent swarms stepped in lockstep by the compiled kernels.
 
@@ -315,8 +323,8 @@ class SwarmEngine:
     def intra_env(self) -> bool:
         """Whether a tick splits one environment's robots over the threads (a batch of one,
         at least ``intra_env_min_robots`` robots, more than one numba thread)."""
-        return (self.n_envs == 1 and self.n_robots >= self.intra_env_min_robots
-                and numba.get_num_threads() > 1)
+        return splits_over_threads(self.n_envs, self.n_robots, numba.get_num_threads(),
+                                   self.intra_env_min_robots)
 
     @property
     def ticks(self) -> np.ndarray:

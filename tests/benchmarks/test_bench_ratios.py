@@ -43,6 +43,23 @@ def test_efficiency_is_the_in_cache_ceiling_cost_over_the_measured_cost() -> Non
     assert one["rate"] == pytest.approx(0.5) and one["target"] is None and one["met"] is None
     million = E.efficiency_row(_real_time(1_000_000, 0.1, 1.4e7, 71.4, (12.0, 12.0)), IN_CACHE)
     assert million["target"] == 0.7 and million["met"] is True
+    # a swarm the engine runs on one thread (below intra_env_min_robots) is judged against ONE
+    # thread's ceiling, however many numba threads there were: at the ceiling's own cost, 1.0
+    serial = E.efficiency_row({**_real_time(2000, 1.0, 1e7, 100.0, (12.0, 12.0)), "swarm_threads": 1},
+                              IN_CACHE)
+    assert serial["rate"] == pytest.approx(1.0) and serial["threads"] == 1
+    assert serial["what"].endswith("2,000 robots, 1 thread")
+    assert serial["denominator"]["rate"] == pytest.approx(1e7)
+
+
+@pytest.mark.parametrize(("n_envs", "n_robots", "threads", "split"),
+                         [(1, 10_000, 2, True), (1, 9_999, 2, False), (1, 100_000, 1, False),
+                          (2, 100_000, 2, False)])
+def test_which_runs_split_one_swarm_over_threads(n_envs, n_robots, threads, split) -> None:
+    from swarm_ta_env.sim.engine import INTRA_ENV_MIN_ROBOTS, splits_over_threads
+
+    assert INTRA_ENV_MIN_ROBOTS == 10_000  # the cases above sit on either side of it
+    assert splits_over_threads(n_envs, n_robots, threads) is split
 
 
 def test_real_time_is_scaled_to_a_12_ms_host_by_the_probes_around_its_row() -> None:
