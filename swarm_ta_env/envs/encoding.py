@@ -43,6 +43,7 @@ import numpy as np
 from numba import njit, prange
 
 from swarm_ta_env.scenarios import GaussianMixture, Scenario
+from swarm_ta_env.sim import layout as L
 
 OWN_FIELDS = ("x", "pi", "y", "rho", "acting", "n_neighbours")
 SLOT_FIELDS = ("x", "pi", "y", "rho", "valid")
@@ -104,11 +105,15 @@ def encode_observations_batch(x, pi, y, rho, fires, count, msgs, n_slots, out):
 
 
 @njit(cache=True)
-def encode_state_env(x: np.ndarray, pi: np.ndarray, y: np.ndarray, rho: np.ndarray,
-                     fires: np.ndarray, pos: np.ndarray, heading: np.ndarray, side: float,
-                     out: np.ndarray) -> None:
+def encode_state_env(R: np.ndarray, fires: np.ndarray, side: float, out: np.ndarray) -> None:
     """Write one environment's global state (layout in the module docstring) into ``out``
-    [9 N]; ``pos`` float64[N, 2] in metres, ``heading`` radians, ``side`` the arena side (m)."""
+    [9 N] from its robots' block ``R`` (float64[N_FIELDS, N], :mod:`swarm_ta_env.sim.layout`);
+    ``side`` the arena side (m). The heading's cos / sin are the engine's cached ones for a
+    FORWARD robot (its heading has not changed since they were computed from it, so they are
+    the same bits) and computed for a turning one."""
+    x, pi, y, rho = R[L.GENOME], R[L.PI], R[L.MSG_Y], R[L.MSG_RHO]
+    px, py, heading, motion, hc, hs = (R[L.POS_X], R[L.POS_Y], R[L.HEADING], R[L.MOTION],
+                                       R[L.HEAD_COS], R[L.HEAD_SIN])
     for i in range(x.shape[0]):
         base = N_STATE * i
         out[base] = x[i]
@@ -116,17 +121,21 @@ def encode_state_env(x: np.ndarray, pi: np.ndarray, y: np.ndarray, rho: np.ndarr
         out[base + 2] = y[i]
         out[base + 3] = rho[i]
         out[base + 4] = 1.0 if fires[i] else 0.0
-        out[base + 5] = pos[i, 0] / side
-        out[base + 6] = pos[i, 1] / side
-        out[base + 7] = math.cos(heading[i])
-        out[base + 8] = math.sin(heading[i])
+        out[base + 5] = px[i] / side
+        out[base + 6] = py[i] / side
+        if motion[i] == L.FORWARD:
+            out[base + 7] = hc[i]
+            out[base + 8] = hs[i]
+        else:
+            out[base + 7] = math.cos(heading[i])
+            out[base + 8] = math.sin(heading[i])
 
 
 @njit(cache=True, parallel=True)
-def encode_state_batch(x, pi, y, rho, fires, pos, heading, side, out):
-    """:func:`encode_state_env` over a batch; ``out`` [B, 9 N]."""
+def encode_state_batch(R, fires, side, out):
+    """:func:`encode_state_env` over a batch: ``R`` [B, N_FIELDS, N], ``out`` [B, 9 N]."""
     for b in prange(out.shape[0]):
-        encode_state_env(x[b], pi[b], y[b], rho[b], fires[b], pos[b], heading[b], side, out[b])
+        encode_state_env(R[b], fires[b], side, out[b])
 
 
 def encode_observations(engine, fires: np.ndarray, n_slots: int, out: np.ndarray) -> np.ndarray:
@@ -145,13 +154,11 @@ def encode_observations(engine, fires: np.ndarray, n_slots: int, out: np.ndarray
 def encode_state(engine, fires: np.ndarray, side_m: float, out: np.ndarray) -> np.ndarray:
     """Fill ``out`` [B, 9 N] with the global state of every environment (``side_m``: the
     arena side in metres, which positions are divided by)."""
-    args = (engine.genomes, engine.pi, engine.msg_y, engine.msg_rho, fires, engine.positions,
-            engine.headings)
-    side = float(side_m)
+    R, side = engine.state.robots, float(side_m)
     if out.shape[0] == 1:
-        encode_state_env(*(a[0] for a in args), side, out[0])
+        encode_state_env(R[0], fires[0], side, out[0])
     else:
-        encode_state_batch(*args, side, out)
+        encode_state_batch(R, fires, side, out)
     return out
 
 
