@@ -11,7 +11,8 @@ does the stepping) and exposes the native env's keys:
 - ``("robots", "action")`` float32[B, N, 3] in [-1, 1], normalised: x = (a0 + 1) / 2,
   y = +1 if a1 >= 0 else -1, rho = rho_scale a2 (:func:`to_raw_actions`);
 - ``("robots", "reward")`` [B, N, 1] = Pi measured at the robot's next loop;
-- ``"state"`` float32[B, 9 N]: per robot x, Pi, y, rho, acting, x / side, y / side, cos, sin;
+- ``"state"`` float32[B, 9 N]: the native env's global state
+  (:func:`swarm_ta_env.envs.encoding.encode_state`);
 - ``done`` / ``terminated`` (always False) / ``truncated`` [B, 1]: the episode's last loop.
 
 Every environment runs the same number of loops, so all end together and a reset restarts all.
@@ -28,11 +29,9 @@ from torchrl.envs import EnvBase
 from agents.learned.landscapes import LandscapeFamily
 from agents.learned.marl.features import N_OWN, N_SLOT
 from swarm_ta_env.config import WorldConfig, check_range
+from swarm_ta_env.envs.contract import DEFAULT_RHO_SCALE
+from swarm_ta_env.envs.encoding import encode_state, state_size
 from swarm_ta_env.scenarios import Scenario
-from swarm_ta_env.sim import layout as L
-
-STATE_FIELDS = ("x", "pi", "y", "rho", "acting", "pos_x", "pos_y", "cos", "sin")
-DEFAULT_RHO_SCALE = 5.0  # the native env's default (swarm_ta_env.envs.contract.DEFAULT_RHO_SCALE)
 
 
 def raw_observation(fires: np.ndarray, genomes: np.ndarray, pi: np.ndarray, msg_y: np.ndarray,
@@ -89,7 +88,7 @@ class SwarmLoopEnv(EnvBase):
         check_range("n_slots", self.n_slots, 0, N - 1, integer=True)
         self.rho_scale = float(rho_scale)
         self.world = self.inner.world
-        B, D, S = num_envs, N_OWN + N_SLOT * self.n_slots, len(STATE_FIELDS) * N
+        B, D, S = num_envs, N_OWN + N_SLOT * self.n_slots, state_size(N)
         self.observation_spec = Composite(
             robots=Composite(observation=Unbounded((B, N, D), dtype=torch.float32), shape=(B, N)),
             state=Unbounded((B, S), dtype=torch.float32), shape=(B,))
@@ -107,14 +106,11 @@ class SwarmLoopEnv(EnvBase):
         e = self.inner.engine
         obs = raw_observation(e.state.fires, e.genomes, e.pi, e.msg_y, e.msg_rho, e.inbox_count,
                               e.inbox_messages, self.n_slots)
-        R = e.state.robots
-        side = self.world.arena_side_m
-        state = np.stack([R[:, L.GENOME], R[:, L.PI], R[:, L.MSG_Y], R[:, L.MSG_RHO],
-                          e.state.fires.astype(np.float64), R[:, L.POS_X] / side,
-                          R[:, L.POS_Y] / side, R[:, L.HEAD_COS], R[:, L.HEAD_SIN]], axis=-1)
         B = self.batch_size[0]
+        state = encode_state(e, e.state.fires, self.world.arena_side_m,
+                             np.empty((B, state_size(self.n_robots)), dtype=np.float32))
         return TensorDict({"robots": TensorDict({"observation": torch.from_numpy(obs)}, [B, self.n_robots]),
-                           "state": torch.from_numpy(state.reshape(B, -1).astype(np.float32))}, [B])
+                           "state": torch.from_numpy(state)}, [B])
 
     def _dones(self, value: bool) -> dict[str, torch.Tensor]:
         B = self.batch_size[0]

@@ -3,6 +3,7 @@ training env and in the common loop, and the actor's input is local only."""
 
 from __future__ import annotations
 
+import math
 from pathlib import Path
 
 import numpy as np
@@ -224,3 +225,23 @@ def test_train_marl_cli(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> N
     assert load_torchrl_policy(out).actor.n_actions == 1  # genome only
     assert main(["train-marl", "--w", "2", "--out", str(out)]) == 2
     assert "--w must be a number in [0, 1]" in capsys.readouterr().err
+
+
+def test_loop_env_state_holds_every_robots_current_heading() -> None:
+    # the loop env's critic state is the native env's (encoding.encode_state): cos / sin of the
+    # heading NOW for every robot, turning ones included (it once read the engine's cached
+    # cos / sin, which a turn leaves stale until it ends)
+    from swarm_ta_env.sim import layout as L
+
+    world = SYNC10.replace(forward_mean_s=1.0)  # short runs: many robots turn at any loop
+    env = SwarmLoopEnv(3, "scenario1", 0.5, world, seed=2)
+    torch.manual_seed(2)
+    td = env.rollout(12)
+    state = td["next", "state"][:, -1].numpy()  # [envs, steps, 9 N]: after the last step
+    R = env.inner.engine.state.robots
+    turning = R[:, L.MOTION] == L.TURN
+    assert turning.any()
+    cos = np.vectorize(math.cos)(R[:, L.HEADING]).astype(np.float32)
+    sin = np.vectorize(math.sin)(R[:, L.HEADING]).astype(np.float32)
+    np.testing.assert_array_equal(state[:, 7::9], cos)
+    np.testing.assert_array_equal(state[:, 8::9], sin)
