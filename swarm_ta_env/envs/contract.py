@@ -189,6 +189,11 @@ class Contract:
         self.obs_low, self.obs_high = E.observation_bounds(scenario, w, N, self.obs_slots, rho_bound)
         self.state_low, self.state_high = E.state_bounds(scenario, w, N, rho_bound)
         self.action_low, self.action_high = action_bounds(action_mode, self.rho_limit)
+        # the action space's bounds as its Box holds them (rounded to dtype: float32(0.1) is
+        # above 0.1): what both envs validate and clip actions against, so that every action
+        # the space holds is accepted
+        self.space_low = self.action_low.astype(self.dtype)
+        self.space_high = self.action_high.astype(self.dtype)
 
     def observation_space(self) -> spaces.Box:
         """A fresh Box of one robot's observation."""

@@ -180,7 +180,7 @@ class SwarmTaskAllocationEnv(ParallelEnv):
         self._observation_spaces = {a: self.contract.observation_space() for a in self.possible_agents}
         self._action_spaces = {a: self.contract.action_space() for a in self.possible_agents}
         self.state_space = self.contract.state_space()
-        self._act_low, self._act_high = self.contract.action_low, self.contract.action_high
+        self._act_low, self._act_high = self.contract.space_low, self.contract.space_high
 
         self._obs_buf = np.zeros((1, N, self.contract.obs_size), dtype=self.dtype)  # filled in place
         self._fires = np.zeros((1, N), dtype=np.bool_)

@@ -109,8 +109,7 @@ class SwarmTorchRLEnv(EnvBase):
         self._seeds = [C.EpisodeSeeds() for _ in range(self.num_envs)]
         self._pending: list[int | None] = [None] * self.num_envs
         self._fires = np.zeros((self.num_envs, self.world.n_robots), dtype=np.bool_)
-        self._act_low = self.contract.action_low.astype(self._np_dtype)
-        self._act_high = self.contract.action_high.astype(self._np_dtype)
+        self._act_low, self._act_high = self.contract.space_low, self.contract.space_high
         # per component (low, high, scale, offset) of _raw_actions; scale None: raw, unchanged
         affine = C.raw_affine(self.contract.action_mode, self.contract.rho_scale)
         self._act_affine = [(self._act_low[k], self._act_high[k],

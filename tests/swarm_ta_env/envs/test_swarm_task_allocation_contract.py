@@ -247,3 +247,22 @@ def test_obs_slots_truncates_the_message_slots():
         A = {a: full.action_space(a).sample() for a in full.agents}
         of, *_ = full.step(A)
         os_, *_ = few.step(A)
+
+
+@pytest.mark.parametrize("dtype", [np.float32, np.float64])
+def test_every_action_the_space_holds_is_accepted_with_an_unrepresentable_bound(dtype):
+    # rho_limit = 0.1 is not a float32: the float32 Box holds float32(0.1) > 0.1, and the env
+    # must accept its own space's bounds (it once validated against the float64 0.1 and
+    # raised for action_space.high); a value past the Box's bound is still refused
+    env = stav0.parallel_env(n_robots=3, action_mode="raw", rho_limit=0.1, dtype=dtype)
+    env.reset(seed=0)
+    space = env.action_space(env.agents[0])
+    for corner in (space.high, space.low):
+        env.step({a: corner for a in env.agents})
+    space.seed(1)
+    for _ in range(20):
+        env.step({a: space.sample() for a in env.agents})
+    beyond = space.high.astype(np.float64)
+    beyond[2] = np.nextafter(beyond[2], np.inf)
+    with pytest.raises(ValueError, match="rho = "):
+        env.step({a: beyond for a in env.agents})
