@@ -25,8 +25,8 @@ NOISE_F = 13  # noise added to f at the last loop
 NOISE_G = 14  # noise added to g at the last loop
 N_IN_RANGE = 15  # robots in communication range at the last loop, itself included
 AHEAD = 16  # scratch: obstacle ahead this tick
-HEAD_COS = 17  # cos(heading), kept current
-HEAD_SIN = 18  # sin(heading)
+HEAD_COS = 17  # cos(heading) of a FORWARD robot (set at reset and when a turn ends; stale while turning)
+HEAD_SIN = 18  # sin(heading), as HEAD_COS
 SAFE_UNTIL = 19  # no other robot can be within sense range before this tick
 N_FIELDS = 20
 

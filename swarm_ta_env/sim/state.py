@@ -53,8 +53,8 @@ class Robots(NamedTuple):
     noise_g: np.ndarray  # noise added to g at the last loop
     n_in_range: np.ndarray  # robots in range at the last loop, itself included
     ahead: np.ndarray  # scratch: obstacle ahead this tick (1.0 / 0.0)
-    head_cos: np.ndarray  # cos(heading), kept current
-    head_sin: np.ndarray  # sin(heading), kept current
+    head_cos: np.ndarray  # cos(heading) while FORWARD (stale during a turn: layout.HEAD_COS)
+    head_sin: np.ndarray  # sin(heading) while FORWARD
     safe_until: np.ndarray  # no other robot can be within sense range before this tick
 
 
