@@ -223,7 +223,7 @@ class SwarmTaskAllocationEnv(ParallelEnv):
         if not self.agents:
             raise RuntimeError("step() called after the episode ended (every robot is truncated); "
                                "call reset() to start a new episode")
-        At = self.contract.to_raw(self._parse_actions(actions)).T.copy()  # float64[3, N]
+        At = self.contract.clip_to_raw(self._parse_actions(actions))  # float64[3, N]
         self.engine.end_tick(At[0:1], At[1:2], At[2:3])
         agents = self.agents
         if self.engine.done:
@@ -243,7 +243,8 @@ class SwarmTaskAllocationEnv(ParallelEnv):
 
     # ------------------------------------------------------------------ translation
     def _parse_actions(self, actions: dict[str, Any]) -> np.ndarray:
-        """float64[N, 3] of validated (or clipped) in-space actions in agent order."""
+        """float64[N, 3] of the actions in agent order, validated: finite, and inside the space
+        unless ``clip_actions`` (then :meth:`Contract.clip_to_raw` clips them)."""
         agents = self.possible_agents
         if not isinstance(actions, dict):
             raise ValueError(f"actions must be a dict from agent name to a 3-vector "
@@ -274,8 +275,7 @@ class SwarmTaskAllocationEnv(ParallelEnv):
                     f"action of {agents[i]} has {ACTION_FIELDS[j]} = {float(A[i, j])!r} outside "
                     f"[{self._act_low[j]:g}, {self._act_high[j]:g}] ({self.action_mode} action "
                     "[x, y, rho]); pass clip_actions=True to clip actions into the space")
-            np.clip(A, self._act_low, self._act_high, out=A)
-        return A
+        return A  # out-of-space entries (clip_actions) are clipped by Contract.clip_to_raw
 
     def _raise_bad_shape(self, actions: dict[str, Any]) -> None:
         for a in self.possible_agents:

@@ -109,12 +109,6 @@ class SwarmTorchRLEnv(EnvBase):
         self._seeds = [C.EpisodeSeeds() for _ in range(self.num_envs)]
         self._pending: list[int | None] = [None] * self.num_envs
         self._fires = np.zeros((self.num_envs, self.world.n_robots), dtype=np.bool_)
-        self._act_low, self._act_high = self.contract.space_low, self.contract.space_high
-        # per component (low, high, scale, offset) of _raw_actions; scale None: raw, unchanged
-        affine = C.raw_affine(self.contract.action_mode, self.contract.rho_scale)
-        self._act_affine = [(self._act_low[k], self._act_high[k],
-                             None if affine is None else float(affine[0][k]),
-                             None if affine is None else float(affine[1][k])) for k in range(3)]
         self._group_batch = torch.Size([self.num_envs, self.world.n_robots])
         self.last_seeds: list[int] = []
         self._started = False
@@ -232,20 +226,10 @@ class SwarmTorchRLEnv(EnvBase):
                     batch_size=self.batch_size, device=dev)
 
     def _raw_actions(self, A: np.ndarray) -> np.ndarray:
-        """float64[3, B, N] raw (x, y, rho) of the actions ``A`` [B, N, 3] clipped into the space:
-        ``np.clip`` then :meth:`Contract.to_raw`, bit for bit, one component at a time with
-        scalar bounds (about 6x faster than clipping [B, N, 3] against [3] bounds)."""
-        raw = np.empty((3, self.num_envs, self.world.n_robots))
-        for k, (lo, hi, scale, offset) in enumerate(self._act_affine):
-            r = raw[k]
-            np.clip(A[..., k], lo, hi, out=r)  # in A's (or the bounds') dtype, then widened
-            for bound in (lo, hi):
-                if bound == 0.0:  # a signed zero at a zero bound: np.clip with array bounds
-                    r[r == 0.0] = bound  # returns the bound's zero, with scalars the action's
-            if scale is not None:
-                r *= scale
-                r += offset
-        return raw
+        """float64[3, B, N] raw (x, y, rho) of the actions ``A`` [B, N, 3] clipped into the space
+        (:meth:`swarm_ta_env.envs.contract.Contract.clip_to_raw`, shared with the PettingZoo
+        env)."""
+        return self.contract.clip_to_raw(A)
 
 
 def make_env(num_envs: int, n_robots: int = 20, scenario: str | Scenario = "scenario1",

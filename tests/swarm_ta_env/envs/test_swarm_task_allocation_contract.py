@@ -266,3 +266,27 @@ def test_every_action_the_space_holds_is_accepted_with_an_unrepresentable_bound(
     beyond[2] = np.nextafter(beyond[2], np.inf)
     with pytest.raises(ValueError, match="rho = "):
         env.step({a: beyond for a in env.agents})
+
+
+@pytest.mark.parametrize("mode", ["normalized", "raw"])
+@pytest.mark.parametrize("dtype", [np.float32, np.float64])
+def test_clip_to_raw_is_np_clip_then_to_raw_bit_for_bit(mode, dtype):
+    # the one action conversion both envs apply (Contract.clip_to_raw), against its definition:
+    # np.clip with the space's [3] bounds (a -0.0 at a zero bound becomes the bound's +0.0),
+    # then to_raw; actions inside, outside and on the bounds, signed zeros, rho_limit 0.1 (not
+    # a float32), leading shapes [B, N] and [N]
+    env = stav0.parallel_env(n_robots=4, action_mode=mode, rho_limit=0.1, rho_scale=3.7, dtype=dtype)
+    c = env.contract
+    rng = np.random.default_rng(5)
+    for adt in (np.float32, np.float64):
+        A = (rng.standard_normal((6, 4, 3)) * 2).astype(adt)
+        u = rng.random(A.shape)
+        A[u < 0.15], A[(u >= 0.15) & (u < 0.3)] = -0.0, 0.0
+        on_lo, on_hi = (u >= 0.3) & (u < 0.4), (u >= 0.4) & (u < 0.5)
+        A[on_lo] = np.broadcast_to(c.space_low, A.shape)[on_lo]
+        A[on_hi] = np.broadcast_to(c.space_high, A.shape)[on_hi]
+        for actions in (A, A[0], np.asfortranarray(A)):
+            want = np.moveaxis(c.to_raw(np.clip(actions, c.space_low, c.space_high)), -1, 0)
+            got = c.clip_to_raw(actions)
+            assert got.dtype == np.float64 and got.shape == want.shape
+            assert np.array_equal(got.view(np.uint64), want.view(np.uint64))

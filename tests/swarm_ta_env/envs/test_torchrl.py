@@ -149,7 +149,7 @@ def test_out_of_space_native_actions_are_clipped():
                                     {"dtype": np.float64, "rho_scale": 3.7}])
 def test_native_action_conversion_is_clip_then_to_raw_bit_for_bit(kwargs):
     env = make_env(4, n_robots=5, duration_s=0.1, **kwargs)
-    lo, hi = env._act_low, env._act_high
+    lo, hi = env.contract.space_low, env.contract.space_high
     rng = np.random.default_rng(0)
     for adt in (np.float32, np.float64):
         A = (rng.standard_normal((4, 5, 3)) * 3).astype(adt)
