@@ -112,6 +112,7 @@ class SwarmTorchRLEnv(EnvBase):
         self._group_batch = torch.Size([self.num_envs, self.world.n_robots])
         self.last_seeds: list[int] = []
         self._started = False
+        self._rand_bounds: tuple = (None,)  # rand_action's (spec, low, high - low, high)
         self._make_specs()
         if seed is not None:
             self.set_seed(seed)
@@ -224,6 +225,32 @@ class SwarmTorchRLEnv(EnvBase):
         return make({self.group: agents_td, "state": torch.from_numpy(state), "done": flag,
                      "terminated": torch.zeros_like(flag), "truncated": flag.clone()},
                     batch_size=self.batch_size, device=dev)
+
+    def rand_action(self, tensordict: TensorDictBase | None = None) -> TensorDictBase:
+        """A uniform random action for every robot of every env, written at ``(group,
+        "action")`` into ``tensordict`` (or a new TensorDict of the action spec's layout).
+
+        The values are exactly those of ``self.full_action_spec.rand()`` for the same state of
+        torch's generator (one ``uniform_`` draw of the action's shape, scaled into [low, high]
+        and clamped there, as ``Bounded.rand`` does); TorchRL's generic ``EnvBase.rand_action``
+        walks the nested specs on every call, about a fifth of an ``env.step`` at 256 envs x 20
+        robots. Used by ``env.rollout()`` without a policy and ``env.rand_step()``. As with any
+        env that overrides it (TorchRL's ``TicTacToeEnv``), a ``TransformedEnv`` whose
+        transforms change the action spec refuses to call it: draw from that env's own
+        ``full_action_spec.rand()`` (or a ``RandomPolicy``) there."""
+        spec = self.full_action_spec[self.group, "action"]
+        if self._rand_bounds[0] is not spec:  # the box's low / high copy themselves on each read
+            self._rand_bounds = (spec, spec.space.low, spec.space.high - spec.space.low, spec.space.high)
+        _, low, span, high = self._rand_bounds
+        draw = torch.zeros(spec.shape, dtype=spec.dtype, device=spec.device).uniform_()
+        action = torch.clamp(draw * span + low, low, high)
+        dev = self.device
+        out = TensorDict._new_unsafe(
+            {self.group: TensorDict._new_unsafe({"action": action}, self._group_batch, dev)},
+            self.batch_size, dev)
+        if tensordict is None:
+            return out
+        return tensordict.update(out)
 
     def _raw_actions(self, A: np.ndarray) -> np.ndarray:
         """float64[3, B, N] raw (x, y, rho) of the actions ``A`` [B, N, 3] clipped into the space
