@@ -104,6 +104,33 @@ def _clip_to_raw(A: np.ndarray, low: np.ndarray, high: np.ndarray, scale: np.nda
             out[k, m] = v
 
 
+def clip_to_raw(A: np.ndarray, low: np.ndarray, high: np.ndarray,
+                affine: tuple[np.ndarray, np.ndarray] | None) -> np.ndarray:
+    """float64[3, ...] raw x, y and rho of actions ``A`` [..., 3] (float32 or float64, finite)
+    clipped into float64[3] [``low``, ``high``], then mapped by ``affine`` (:func:`raw_affine`;
+    None: raw actions). Equals ``actions_to_raw(np.clip(A, low, high), ...)`` moved to
+    component-major, bit for bit (a -0.0 at a zero bound becomes +0.0), in one compiled pass
+    (at 256 envs x 20 robots 27 against 47 us for the per-component numpy ops). The one action
+    mapping of the envs (:meth:`Contract.clip_to_raw`) and of the learned policies' own
+    training env and plug-in policy (:func:`normalized_to_raw`)."""
+    A = np.asarray(A)
+    lead = A.shape[:-1]
+    flat = np.ascontiguousarray(A.reshape(-1, 3))
+    out = np.empty((3, flat.shape[0]))
+    scale, offset = affine if affine is not None else (np.ones(3), np.zeros(3))
+    _clip_to_raw(flat, np.asarray(low, dtype=np.float64), np.asarray(high, dtype=np.float64),
+                 scale, offset, affine is not None, out)
+    return out.reshape((3, *lead))
+
+
+def normalized_to_raw(A: np.ndarray, rho_scale: float = DEFAULT_RHO_SCALE) -> np.ndarray:
+    """float64[3, ...] raw (x, y, rho) of ``"normalized"`` actions ``A`` [..., 3] clipped into
+    [-1, 1]^3 (:func:`clip_to_raw` with that mode's bounds and mapping: x = (a_x + 1) / 2, y =
+    a_y, whose sign the engine reads, rho = a_rho rho_scale)."""
+    low, high = action_bounds("normalized", DEFAULT_RHO_LIMIT)
+    return clip_to_raw(A, low, high, raw_affine("normalized", rho_scale))
+
+
 def box(low: np.ndarray, high: np.ndarray, dtype: type) -> spaces.Box:
     """A Box of ``dtype`` whose bounds are ``low`` / ``high`` rounded to that dtype (rounding
     to nearest is monotonic, so every value inside the float64 bounds stays inside)."""
@@ -217,9 +244,7 @@ class Contract:
         # the space holds is accepted
         self.space_low = self.action_low.astype(self.dtype)
         self.space_high = self.action_high.astype(self.dtype)
-        affine = raw_affine(action_mode, self.rho_scale)
-        self._affine = affine is not None
-        self._scale, self._offset = affine if affine is not None else (np.ones(3), np.zeros(3))
+        self._affine = raw_affine(action_mode, self.rho_scale)
         self._clip_low = self.space_low.astype(np.float64)
         self._clip_high = self.space_high.astype(np.float64)
 
@@ -242,13 +267,5 @@ class Contract:
     def clip_to_raw(self, A: np.ndarray) -> np.ndarray:
         """float64[3, ...] raw x, y and rho of actions ``A`` [..., 3] (float32 or float64,
         finite) clipped into the action space (its own bounds, ``space_low`` / ``space_high``):
-        what both envs apply. Equals ``to_raw(np.clip(A, space_low, space_high))`` moved to
-        component-major, bit for bit (a -0.0 at a zero bound becomes +0.0), in one compiled
-        pass (at 256 envs x 20 robots 27 against 47 us for the per-component numpy ops)."""
-        A = np.asarray(A)
-        lead = A.shape[:-1]
-        flat = np.ascontiguousarray(A.reshape(-1, 3))
-        out = np.empty((3, flat.shape[0]))
-        _clip_to_raw(flat, self._clip_low, self._clip_high, self._scale, self._offset,
-                     self._affine, out)
-        return out.reshape((3, *lead))
+        what both envs apply (:func:`clip_to_raw`)."""
+        return clip_to_raw(A, self._clip_low, self._clip_high, self._affine)

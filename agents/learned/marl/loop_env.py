@@ -8,8 +8,9 @@ does the stepping) and exposes the native env's keys:
 
 - ``("robots", "observation")`` float32[B, N, 6 + 5 S]: the PettingZoo layout
   ``[x, pi, y, rho, acting, M, S slots (x_m, Pi_m, y_m, rho_m, valid)]`` (:func:`raw_observation`);
-- ``("robots", "action")`` float32[B, N, 3] in [-1, 1], normalised: x = (a0 + 1) / 2,
-  y = +1 if a1 >= 0 else -1, rho = rho_scale a2 (:func:`to_raw_actions`);
+- ``("robots", "action")`` float32[B, N, 3] in [-1, 1], the envs' ``"normalized"`` mode: x =
+  (a0 + 1) / 2, y = +1 if a1 >= 0 else -1, rho = rho_scale a2
+  (:func:`swarm_ta_env.envs.contract.normalized_to_raw`);
 - ``("robots", "reward")`` [B, N, 1] = Pi measured at the robot's next loop;
 - ``"state"`` float32[B, 9 N]: the native env's global state
   (:func:`swarm_ta_env.envs.encoding.encode_state`);
@@ -29,7 +30,7 @@ from torchrl.envs import EnvBase
 from agents.learned.landscapes import LandscapeFamily
 from agents.learned.marl.features import N_OWN, N_SLOT
 from swarm_ta_env.config import WorldConfig, check_range
-from swarm_ta_env.envs.contract import DEFAULT_RHO_SCALE
+from swarm_ta_env.envs.contract import DEFAULT_RHO_SCALE, normalized_to_raw
 from swarm_ta_env.envs.encoding import encode_state, state_size
 from swarm_ta_env.scenarios import Scenario
 
@@ -50,12 +51,6 @@ def raw_observation(fires: np.ndarray, genomes: np.ndarray, pi: np.ndarray, msg_
     slots[:, :, :c, :4] = np.where(valid[..., None], inbox_messages[:, :, :c, :], 0.0)
     slots[:, :, :c, 4] = valid
     return out
-
-
-def to_raw_actions(a: np.ndarray, rho_scale: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Normalised actions float[..., 3] in [-1, 1] -> (x in [0, 1], y in {-1, +1}, rho)."""
-    a = np.clip(np.asarray(a, dtype=np.float64), -1.0, 1.0)
-    return (a[..., 0] + 1.0) * 0.5, np.where(a[..., 1] >= 0.0, 1.0, -1.0), a[..., 2] * rho_scale
 
 
 class SwarmLoopEnv(EnvBase):
@@ -131,7 +126,7 @@ class SwarmLoopEnv(EnvBase):
     def _step(self, tensordict: TensorDictBase) -> TensorDictBase:
         inner = self.inner
         a = tensordict.get(("robots", "action")).detach().cpu().numpy()
-        x, y, rho = to_raw_actions(a, self.rho_scale)
+        x, y, rho = normalized_to_raw(a, self.rho_scale)
         inner._y[:] = y
         inner._rho[:] = rho
         inner._run_to(inner.tick + inner.period, True, x)

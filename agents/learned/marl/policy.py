@@ -31,8 +31,9 @@ import torch
 from agents.base import LoopView, Policy
 from agents.learned.codes import draw_codes
 from agents.learned.marl.features import FeatureSettings, LocalFeatures
-from agents.learned.marl.loop_env import raw_observation, to_raw_actions
+from agents.learned.marl.loop_env import raw_observation
 from agents.learned.marl.networks import ActionToEnv, ActorNet, NetSettings
+from swarm_ta_env.envs.contract import normalized_to_raw
 
 NOISE_STREAM = 0x7A11  # second seed word of the action-noise streams
 CODE_STREAM = 0xC0DE  # second seed word of the code streams
@@ -109,7 +110,7 @@ class TorchRLPolicy(Policy):
             actions = self.normalised_actions(obs, code, noise)
         else:  # robot n's parameters act on robot n: the whole [B, N] batch, then the firing ones
             actions = self.normalised_actions(obs, code, noise)[fires]
-        nx, ny, nrho = to_raw_actions(actions, self.rho_scale)
+        nx, ny, nrho = normalized_to_raw(actions, self.rho_scale)
         x[fires], y[fires], rho[fires] = nx, ny, nrho
         return x, y, rho
 

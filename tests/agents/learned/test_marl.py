@@ -15,7 +15,7 @@ pytest.importorskip("torchrl")
 from agents.base import LoopView
 from agents.learned.marl.envs import FeatureTransform, make_train_env
 from agents.learned.marl.features import FeatureSettings, LocalFeatures
-from agents.learned.marl.loop_env import SwarmLoopEnv, raw_observation, to_raw_actions
+from agents.learned.marl.loop_env import SwarmLoopEnv, raw_observation
 from agents.learned.marl.networks import (
     FEATURES_KEY,
     OBS_KEY,
@@ -29,6 +29,7 @@ from agents.learned.marl.train import PPOSettings, train_marl
 from agents.loop import run_episodes
 from agents.registry import make_policy
 from swarm_ta_env import WorldConfig
+from swarm_ta_env.envs.contract import normalized_to_raw
 
 pytestmark = pytest.mark.usefixtures("one_numba_thread")
 TINY = PPOSettings(n_envs=2, rollout_steps=10, iterations=2, epochs=2, minibatch_frames=10)
@@ -118,7 +119,7 @@ def test_common_loop_and_env_give_the_same_actions(tiny_model: Path, backend: st
                               view.inbox_count, view.inbox_messages, 19)
         np.testing.assert_array_equal(obs, td.get(OBS_KEY).numpy())
         x, y, rho = policy.act(view)
-        ex, ey, erho = to_raw_actions(td.get(("robots", "action")).numpy(), policy.rho_scale)
+        ex, ey, erho = normalized_to_raw(td.get(("robots", "action")).numpy(), policy.rho_scale)
         np.testing.assert_allclose(x, ex, rtol=0, atol=1e-6)  # float32 actions in both paths
         np.testing.assert_array_equal(y, ey)
         np.testing.assert_allclose(rho, erho, rtol=0, atol=1e-6)

@@ -12,7 +12,7 @@ import pytest
 from pettingzoo.test import api_test, max_cycles_test, parallel_api_test, parallel_seed_test, state_test
 
 from swarm_ta_env import swarm_task_allocation_v0 as stav0
-from swarm_ta_env.envs.contract import EpisodeSeeds, actions_to_raw
+from swarm_ta_env.envs.contract import EpisodeSeeds, actions_to_raw, normalized_to_raw
 
 SMALL = {"n_robots": 6, "duration_s": 0.3}
 
@@ -290,3 +290,21 @@ def test_clip_to_raw_is_np_clip_then_to_raw_bit_for_bit(mode, dtype):
             got = c.clip_to_raw(actions)
             assert got.dtype == np.float64 and got.shape == want.shape
             assert np.array_equal(got.view(np.uint64), want.view(np.uint64))
+
+
+def test_normalized_to_raw_is_the_normalized_envs_mapping():
+    # the learned policies' training env and plug-in policy map their [-1, 1]^3 actions with
+    # normalized_to_raw: it must be exactly what a normalized env applies (clip, then the affine
+    # map), and give the engine what the documented formulas give: x = (a + 1) / 2 and rho =
+    # a rho_scale bit for bit (up to the sign of a zero rho), y with the same sign class
+    env = stav0.parallel_env(n_robots=4, rho_scale=3.7, dtype=np.float32)
+    rng = np.random.default_rng(8)
+    A = (rng.standard_normal((5, 4, 3)) * 1.5).astype(np.float32)
+    A[rng.random(A.shape) < 0.1] = -0.0
+    got = normalized_to_raw(A, 3.7)
+    assert np.array_equal(got.view(np.uint64), env.contract.clip_to_raw(A).view(np.uint64))
+    a = np.clip(A.astype(np.float64), -1.0, 1.0)
+    assert np.array_equal(got[0], (a[..., 0] + 1.0) / 2.0)
+    assert np.array_equal(got[2], a[..., 2] * 3.7)  # == compares -0.0 and +0.0 equal
+    assert np.array_equal(got[1] >= 0.0, a[..., 1] >= 0.0)  # the engine's sign rule
+    assert np.array_equal(normalized_to_raw(A[0, 0]), [(a[0, 0, 0] + 1) / 2, a[0, 0, 1], a[0, 0, 2] * 5.0])
