@@ -78,3 +78,19 @@ def test_rollout_without_a_policy_through_a_transform_that_keeps_the_actions():
     td = env.rollout(4)
     assert td[KEY].shape == (2, 4, 5, 3) and env.full_action_spec[KEY].is_in(td[KEY][:, 0])
     assert not torch.equal(td[KEY][:, 0], td[KEY][:, 1])  # a new draw every step
+
+
+def test_readme_workaround_for_a_transform_that_changes_the_actions():
+    # TorchRL refuses an overridden rand_action under a transform that changes the action spec
+    # (here: discrete actions); the README's way out, a RandomPolicy of the transformed spec,
+    # must give in-space actions of the new kind
+    from torchrl.envs.transforms import ActionDiscretizer
+    from torchrl.envs.utils import RandomPolicy
+
+    env = TransformedEnv(make_env(2, **SMALL, seed=0),
+                         ActionDiscretizer(num_intervals=4, action_key=KEY))
+    with pytest.raises(RuntimeError, match="rand_action"):
+        env.rand_action()
+    td = env.rollout(3, RandomPolicy(env.full_action_spec))
+    assert td[KEY].shape[:2] == (2, 3) and not torch.is_floating_point(td[KEY])
+    assert env.full_action_spec[KEY].is_in(td[KEY][:, 0])
