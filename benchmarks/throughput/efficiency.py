@@ -2,7 +2,11 @@
 host's in-cache ceiling, and real time scaled to a reference host.
 
 - ``in_cache/{algorithm}/N2000``: one swarm of :data:`~benchmarks.throughput.scaling.CEILING_N`
-  robots (its state stays in cache) on ONE thread (:func:`~benchmarks.throughput.scaling.measure_in_cache`);
+  robots (its state stays in cache) on ONE thread (:func:`~benchmarks.throughput.scaling.measure_in_cache`),
+  measured before the first large swarm and again after each one
+  (``in_cache/{algorithm}/N2000/after_N{N}``): each large swarm is judged against the mean
+  cost of the two ceilings timed just before and just after it (:func:`bracket_ceiling`),
+  since these hosts drift by up to 1.4x within minutes;
 - ``real_time/biobjective_ee/N{N}`` for N in :data:`~benchmarks.throughput.targets.EFFICIENCY_N`:
   one swarm of N robots, bi-objective EE, on :data:`~benchmarks.throughput.targets.EFFICIENCY_THREADS`
   threads (:func:`~benchmarks.throughput.scaling.measure_real_time`);
@@ -20,6 +24,7 @@ row that says ``unavailable (needs X GB, have Y GB)``).
 
 from __future__ import annotations
 
+import math
 from collections.abc import Callable
 from typing import Any
 
@@ -47,6 +52,21 @@ MEMORY_HEADROOM = 2.0  # bytes needed per byte of engine state (policy arrays, s
 # than SPACE_ORDER_MIN_RUN_TICKS ticks (16) stays in index order (entering and leaving the space
 # order costs about one tick at N = 1,000,000)
 EFFICIENCY_MIN_TICKS = 20
+
+
+def bracket_ceiling(before: dict[str, Any], after: dict[str, Any]) -> dict[str, Any]:
+    """The in-cache ceiling a large swarm timed between two :func:`measure_in_cache` rows
+    ``before`` and ``after`` is judged against: their mean cost per robot-tick (ns, one
+    thread), i.e. the rate 1e9 / that cost, with both costs (``bracket_ns``) and
+    ``drift`` = the larger cost over the smaller (1.0: the host held still; above
+    :data:`~benchmarks.throughput.harness.HOST_CHANGE_WARN` the row's ratio is not to be
+    trusted, and its notes say so)."""
+    a, b = float(before["ns_per_robot_tick"]), float(after["ns_per_robot_tick"])
+    ns = (a + b) / 2
+    return {**before, "ns_per_robot_tick": ns, "rate": 1e9 / ns if ns > 0 else math.inf,
+            "robot_ticks_per_s": 1e9 / ns if ns > 0 else math.inf,
+            "wall_s": before["wall_s"] + after["wall_s"], "cpu_s": before["cpu_s"] + after["cpu_s"],
+            "bracket_ns": [a, b], "drift": max(a, b) / min(a, b) if min(a, b) > 0 else math.inf}
 
 
 def robot_ticks_per_s(row: dict[str, Any]) -> float:
@@ -119,9 +139,9 @@ def run_efficiency(*, quick: bool = False, seconds: float | None = None,
     secs = (0.1 if quick else 1.5) if seconds is None else seconds
     note = progress or (lambda _m: None)
     note(f"in cache N={CEILING_N}")
-    in_cache = measure_in_cache(ALGORITHM, seconds=secs)
-    rows = [{**in_cache, "name": f"in_cache/{ALGORITHM}/N{CEILING_N}",
-             "what": f"one swarm of {CEILING_N:,} robots in cache, {ALGORITHM}, 1 thread"}]
+    what = f"one swarm of {CEILING_N:,} robots in cache, {ALGORITHM}, 1 thread"
+    before = measure_in_cache(ALGORITHM, seconds=secs)
+    rows = [{**before, "name": f"in_cache/{ALGORITHM}/N{CEILING_N}", "what": what}]
     per_robot = measure_memory(CEILING_N)["per_robot_bytes"]
     for n in QUICK_EFFICIENCY_N if quick else EFFICIENCY_N:
         needed, have = memory_needed(n, per_robot), available_memory_bytes()
@@ -131,9 +151,15 @@ def run_efficiency(*, quick: bool = False, seconds: float | None = None,
         note(f"efficiency N={n}")
         real = measure_real_time(n, ALGORITHM, seconds=2 * secs if n == REAL_TIME_N else secs,
                                  min_ticks=EFFICIENCY_MIN_TICKS, threads=EFFICIENCY_THREADS)
-        rows += [real, efficiency_row(real, in_cache)]
+        after = measure_in_cache(ALGORITHM, seconds=secs)
+        ceiling = bracket_ceiling(before, after)
+        rows += [real, {**after, "name": f"in_cache/{ALGORITHM}/N{CEILING_N}/after_N{n}",
+                        "what": f"{what}, after the {n:,}-robot row"},
+                 {**efficiency_row(real, ceiling), "ceiling_bracket_ns": ceiling["bracket_ns"],
+                  "ceiling_drift": ceiling["drift"]}]
         if n == REAL_TIME_N or (quick and n == QUICK_EFFICIENCY_N[-1]):
             rows.append(real_time_scaled_row(real))
         if n == REAL_TIME_N:
-            rows.append(ceiling_row(in_cache, n, int(real["threads"])))
+            rows.append(ceiling_row(ceiling, n, int(real["threads"])))
+        before = after
     return rows

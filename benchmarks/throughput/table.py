@@ -6,6 +6,8 @@ from __future__ import annotations
 import math
 from typing import Any
 
+from benchmarks.throughput.harness import HOST_CHANGE_WARN
+
 JSON_KEYS = ("machine", "settings", "measurements")
 MEASUREMENT_KEYS = ("name", "what", "path", "B", "N", "rate", "unit", "wall_s", "cpu_s", "target",
                     "target_kind", "met")
@@ -42,6 +44,11 @@ def row_notes(m: dict[str, Any]) -> str:
         if isinstance(m.get(key), dict):
             r = m[key]
             parts.append(f"{key} {r['name']}: {format_number(r['rate'], r['unit'])} {r['unit']}")
+    if "ceiling_bracket_ns" in m:
+        a, b = m["ceiling_bracket_ns"]
+        drift = m.get("ceiling_drift", 1.0)
+        moved = f", host moved {drift:.2f}x: not to be trusted" if drift > HOST_CHANGE_WARN else ""
+        parts.append(f"ceiling {a:.1f}/{b:.1f} ns before/after (1 thread){moved}")
     if "ticks" in m:
         parts.append(f"{m['ticks']} ticks")
     if "ns_per_robot_tick" in m:
@@ -105,7 +112,7 @@ def host_line(mach: dict[str, Any]) -> str:
 
 def format_table(results: dict[str, Any]) -> str:
     """The readable table of :func:`benchmarks.throughput.run_all` results."""
-    from benchmarks.throughput.harness import HOST_CHANGE_WARN, speed_change
+    from benchmarks.throughput.harness import speed_change
 
     mach = results["machine"]
     before, after = mach.get("host_before"), mach.get("host_after")

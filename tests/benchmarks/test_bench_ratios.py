@@ -11,6 +11,7 @@ from benchmarks.throughput import efficiency as E
 from benchmarks.throughput import estimates, harness, peers
 from benchmarks.throughput.numpy_tick import fused_over_numpy_row
 from benchmarks.throughput.pettingzoo import floor_row
+from benchmarks.throughput.table import row_notes
 from benchmarks.throughput.targets import RATIO_TARGETS
 
 
@@ -50,6 +51,50 @@ def test_efficiency_is_the_in_cache_ceiling_cost_over_the_measured_cost() -> Non
     assert serial["rate"] == pytest.approx(1.0) and serial["threads"] == 1
     assert serial["what"].endswith("2,000 robots, 1 thread")
     assert serial["denominator"]["rate"] == pytest.approx(1e7)
+
+
+def test_bracketed_ceiling_is_the_mean_cost_of_the_two_around_a_row() -> None:
+    before = dict(IN_CACHE, ns_per_robot_tick=80.0)
+    after = dict(IN_CACHE, ns_per_robot_tick=120.0)
+    c = E.bracket_ceiling(before, after)
+    # mean cost 100 ns (not the mean rate: 1e9 / 80 and 1e9 / 120 average to 1.04e7)
+    assert c["ns_per_robot_tick"] == pytest.approx(100.0) and c["rate"] == pytest.approx(1e7)
+    assert c["robot_ticks_per_s"] == pytest.approx(1e7) and c["bracket_ns"] == [80.0, 120.0]
+    assert c["drift"] == pytest.approx(1.5) and c["wall_s"] == 3.0 and c["N"] == 2000
+    row = E.efficiency_row(_real_time(100_000, 1.6, 1.6e7, 62.5, (12.0, 12.0)), c)
+    assert row["rate"] == pytest.approx(50.0 / 62.5)  # the same as against a steady 100 ns
+
+
+def test_each_large_swarm_is_judged_against_the_ceilings_timed_around_it(monkeypatch) -> None:
+    # the host slows down over the run: ceilings of 100, 120, 150, 150 ns in turn
+    ceilings = iter([100.0, 120.0, 150.0, 150.0, 150.0])
+    order = []
+
+    def fake_in_cache(*a, **k):
+        order.append("ceiling")
+        return dict(IN_CACHE, ns_per_robot_tick=next(ceilings), host_before={}, host_after={})
+
+    def fake_real_time(n, algorithm, **kw):
+        order.append(n)
+        return _real_time(n, 1.0, 1e7, 100.0, (12.0, 12.0))  # 100 wall ns on 2 threads
+
+    monkeypatch.setattr(E, "measure_in_cache", fake_in_cache)
+    monkeypatch.setattr(E, "measure_real_time", fake_real_time)
+    monkeypatch.setattr(E, "measure_memory", lambda n: {"per_robot_bytes": 1000.0})
+    monkeypatch.setattr(E, "available_memory_bytes", lambda: 1 * 2**30)  # no million
+    rows = {r["name"]: r for r in E.run_efficiency(seconds=0.0)}
+    assert order == ["ceiling", 2000, "ceiling", 20_000, "ceiling", 100_000, "ceiling"]
+    # efficiency = (ceiling / 2 threads) / 100 ns, the ceiling the mean of the two around
+    assert rows["efficiency/biobjective_ee/N2000"]["rate"] == pytest.approx(110.0 / 2 / 100.0)
+    assert rows["efficiency/biobjective_ee/N20000"]["rate"] == pytest.approx(135.0 / 2 / 100.0)
+    eff = rows["efficiency/biobjective_ee/N100000"]
+    assert eff["rate"] == pytest.approx(150.0 / 2 / 100.0) and eff["ceiling_bracket_ns"] == [150.0, 150.0]
+    assert "in_cache/biobjective_ee/N2000/after_N100000" in rows
+    assert rows["real_time_ceiling/biobjective_ee/N100000"]["ns_per_robot_tick"] == pytest.approx(150.0)
+    notes = row_notes(rows["efficiency/biobjective_ee/N20000"])
+    assert "ceiling 120.0/150.0 ns before/after" in notes and "not to be trusted" not in notes
+    moved = row_notes({**eff, "ceiling_bracket_ns": [100.0, 150.0], "ceiling_drift": 1.5})
+    assert "host moved 1.50x: not to be trusted" in moved
 
 
 @pytest.mark.parametrize(("n_envs", "n_robots", "threads", "split"),
