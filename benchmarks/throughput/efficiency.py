@@ -155,8 +155,7 @@ def run_efficiency(*, quick: bool = False, seconds: float | None = None,
         ceiling = bracket_ceiling(before, after)
         rows += [real, {**after, "name": f"in_cache/{ALGORITHM}/N{CEILING_N}/after_N{n}",
                         "what": f"{what}, after the {n:,}-robot row"},
-                 {**efficiency_row(real, ceiling), "ceiling_bracket_ns": ceiling["bracket_ns"],
-                  "ceiling_drift": ceiling["drift"]}]
+                 {**efficiency_row(real, ceiling), "ceiling_bracket_ns": ceiling["bracket_ns"]}]
         if n == REAL_TIME_N or (quick and n == QUICK_EFFICIENCY_N[-1]):
             rows.append(real_time_scaled_row(real))
         if n == REAL_TIME_N:

@@ -46,7 +46,7 @@ def row_notes(m: dict[str, Any]) -> str:
             parts.append(f"{key} {r['name']}: {format_number(r['rate'], r['unit'])} {r['unit']}")
     if "ceiling_bracket_ns" in m:
         a, b = m["ceiling_bracket_ns"]
-        drift = m.get("ceiling_drift", 1.0)
+        drift = max(a, b) / min(a, b) if min(a, b) > 0 else math.inf
         moved = f", host moved {drift:.2f}x: not to be trusted" if drift > HOST_CHANGE_WARN else ""
         parts.append(f"ceiling {a:.1f}/{b:.1f} ns before/after (1 thread){moved}")
     if "ticks" in m:

@@ -93,7 +93,7 @@ def test_each_large_swarm_is_judged_against_the_ceilings_timed_around_it(monkeyp
     assert rows["real_time_ceiling/biobjective_ee/N100000"]["ns_per_robot_tick"] == pytest.approx(150.0)
     notes = row_notes(rows["efficiency/biobjective_ee/N20000"])
     assert "ceiling 120.0/150.0 ns before/after" in notes and "not to be trusted" not in notes
-    moved = row_notes({**eff, "ceiling_bracket_ns": [100.0, 150.0], "ceiling_drift": 1.5})
+    moved = row_notes({**eff, "ceiling_bracket_ns": [100.0, 150.0]})
     assert "host moved 1.50x: not to be trusted" in moved
 
 
