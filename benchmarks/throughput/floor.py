@@ -210,7 +210,7 @@ def _threaded(s, p, land, t0, t1, pol, out, n_threads, acc, sort_every):
     mg = Grid(g.start, w.slot_items, g.cell_of, g.buf, g.x, g.y) if ordered else g
     c0 = cycles()
     if ordered:
-        enter_space_order(r, g, w.slot_of, w.robot_of, w.slot_items, w.slot_cell, w.tmp, nc)
+        enter_space_order(r, g, w.slot_of, w.robot_of, w.slot_items, w.slot_cell, w.tmp, nc, w.stay)
     acc[n_ph - 1] += cycles() - c0
     since = 0
     for k in range(t0, t1):
@@ -228,15 +228,15 @@ def _threaded(s, p, land, t0, t1, pol, out, n_threads, acc, sort_every):
             build_grid(r, p, g)
         elif ordered:
             update_grid_slots(r, p, g, w.slot_of, w.robot_of, w.slot_items, w.slot_cell,
-                              w.movers, w.old_cells, w.cells, w.items2, w.slots2)
+                              w.movers, w.old_cells, w.cells, w.items2, w.slots2, w.stay, k)
         else:
-            update_grid(r, p, g, w.movers, w.old_cells, w.cells, w.items2)
+            update_grid(r, p, g, w.movers, w.old_cells, w.cells, w.items2, w.stay, k)
         stamps[3] = cycles()
         _positions_countdown_par(r, g, p, k, s.fires, nc, w, ordered)
         stamps[4] = cycles()
         since += 1
         if ordered and since >= sort_every:
-            resort(r, g, w.slot_of, w.robot_of, w.slot_items, w.slot_cell, w.tmp, nc)
+            resort(r, g, w.slot_of, w.robot_of, w.slot_items, w.slot_cell, w.tmp, nc, w.stay)
             since = 0
         stamps[5] = cycles()
         nf = clock_draws(p, s.fires, s.rng, w.fire_idx, w.words)

@@ -22,6 +22,36 @@ def cell_index(p: Params, x: float, y: float) -> int:
     return min(int(x / p.cell_w), ncx - 1) * ncx + min(int(y / p.cell_w), ncx - 1)
 
 
+STAY_MARGIN = 1e-9
+"""m per m of arena side (plus 1 m): how much closer than its measured distance
+:func:`cell_stay` takes a robot to be to its cell's nearest edge, so that the rounding of the
+moves and of the cell index (ulps of the positions, ~1e-13 m) can never make it leave early."""
+
+STAY_NEVER = 2**31 - 1
+"""The cell horizon (a tick number, int32) of robots that do not move."""
+
+
+@njit(cache=True, inline="always", _nrt=False)
+def cell_stay(p: Params, x: float, y: float, tick: int) -> tuple[int, int]:
+    """The cell of position (x, y) m (the same number as :func:`cell_index`) and the first
+    tick whose positions may lie in another cell: a robot moves at most ``speed x dt`` m per
+    tick along each axis (a FORWARD step is ``speed x dt x (cos, sin)``, clamped to the arena;
+    a TURN does not move), so from its distance d to the nearest edge of its cell it stays
+    in it for at least ``floor((d - margin) / step) - 1`` more ticks (:data:`STAY_MARGIN`).
+    ``tick + 1`` when it may leave at once; :data:`STAY_NEVER` when robots do not move."""
+    ncx = p.ncx
+    w = p.cell_w
+    ix = min(int(x / w), ncx - 1)
+    iy = min(int(y / w), ncx - 1)
+    c = ix * ncx + iy
+    step = p.speed * p.dt
+    if step <= 0.0:
+        return c, STAY_NEVER
+    d = min(min(x - ix * w, (ix + 1) * w - x), min(y - iy * w, (iy + 1) * w - y))
+    j = (d - STAY_MARGIN * (1.0 + p.side)) / (step * (1.0 + STAY_MARGIN)) - 1.0
+    return c, tick + 1 + int(min(max(j, 0.0), STAY_NEVER / 2))
+
+
 @njit(cache=True, inline="always", _nrt=False)
 def sort_ascending(a: np.ndarray, n: int) -> None:
     """Sort a[:n] in place, ascending (insertion sort: the lists here are short)."""
@@ -210,21 +240,30 @@ def gather_scan(px: np.ndarray, py: np.ndarray, cell_of: np.ndarray, p: Params, 
 
 @njit(cache=True, _nrt=False)
 def update_grid(r: Robots, p: Params, g: Grid, movers: np.ndarray, old_cells: np.ndarray,
-                cells: np.ndarray, items2: np.ndarray) -> None:
+                cells: np.ndarray, items2: np.ndarray, stay: np.ndarray, tick: int) -> None:
     """:func:`build_grid` for a grid that was built for the previous positions: the same
     ``start``, ``items`` and ``cell_of``, bit for bit, from the few robots that changed cell
     (at the paper's speed a robot crosses a 0.5 m cell about every 390 ticks), but NOT the
     positions ``x``, ``y`` (:func:`copy_positions`). The unaffected runs of ``items`` are
     copied whole; only the cells a robot left or entered are merged, keeping index order. Falls back to
     :func:`build_grid` when many robots moved. Scratch: ``movers``, ``old_cells``, ``items2``
-    int32[N], ``cells`` int32[2 N]."""
+    int32[N], ``cells`` int32[2 N] (:func:`merge_movers`). ``stay`` int32[N] (or empty: every
+    robot is looked at): robot i cannot have left its cell before tick ``stay[i]``
+    (:func:`cell_stay`; zeros at the start of a run), kept up to date here for the positions of
+    tick ``tick``."""
     cell_start, cell_items, cell_of = g.start, g.items, g.cell_of
     px, py = r.pos_x, r.pos_y
     n = cell_of.shape[0]
     ncell = p.ncx * p.ncx
     nm = 0
+    horizon = stay.shape[0] > 0
     for i in range(n):  # movers in index order
-        c = cell_index(p, px[i], py[i])
+        if horizon:
+            if tick < stay[i]:
+                continue
+            c, stay[i] = cell_stay(p, px[i], py[i], tick)
+        else:
+            c = cell_index(p, px[i], py[i])
         if c != cell_of[i]:
             movers[nm] = i
             old_cells[nm] = cell_of[i]
@@ -258,6 +297,16 @@ def copy_positions(r: Robots, g: Grid, lo: int, hi: int) -> None:
         cell_y[t] = py[i]
 
 
+@njit(cache=True, inline="always", _nrt=False)
+def _carry_run(cell_items: np.ndarray, items2: np.ndarray, slot_items: np.ndarray,
+               slots2: np.ndarray, carry: bool, lo: int, hi: int, shift: int) -> None:
+    """Entries lo .. hi - 1 of the old items (and slots), written ``shift`` places on."""
+    for u in range(lo, hi):
+        items2[u + shift] = cell_items[u]
+        if carry:
+            slots2[u + shift] = slot_items[u]
+
+
 @njit(cache=True, _nrt=False)
 def merge_movers(cell_start: np.ndarray, cell_items: np.ndarray, cell_of: np.ndarray,
                  movers: np.ndarray, old_cells: np.ndarray, cells: np.ndarray,
@@ -267,7 +316,10 @@ def merge_movers(cell_start: np.ndarray, cell_items: np.ndarray, cell_of: np.nda
     order within a cell) left ``old_cells[:nm]`` for ``cell_of[movers]``. A grid of a swarm in
     space order (:mod:`swarm_ta_env.sim.threaded.space_order`) carries each entry's slot along
     in ``slot_items`` (a mover's from ``slot_of``; ``slots2`` scratch); pass empty arrays for
-    these three otherwise."""
+    these three otherwise. ``cells`` (int32, at least 5 x 2 nm + 2 long) holds the affected
+    cells, then the ranges of ``items2`` that differ from the old items: only those are
+    written and copied back (an entry between two affected cells keeps its place when as many
+    robots arrived before it as left, e.g. wherever no robot moved across it along x)."""
     carry = slot_items.shape[0] > 0
     na = 0  # the affected cells, ascending and distinct
     for a in range(nm):
@@ -275,6 +327,7 @@ def merge_movers(cell_start: np.ndarray, cell_items: np.ndarray, cell_of: np.nda
         cells[na + 1] = cell_of[movers[a]]
         na += 2
     sort_ascending(cells, na)
+    nr = na  # ranges [cells[q], cells[q + 1]) of items2 to copy back, from cells[na] on
     src = 0  # next unread slot of the old items
     out = 0  # next slot of the new items
     prev = 0  # first cell not yet renumbered
@@ -286,14 +339,16 @@ def merge_movers(cell_start: np.ndarray, cell_items: np.ndarray, cell_of: np.nda
         old_start = cell_start[c]
         old_end = cell_start[c + 1]
         shift = out - src
-        for u in range(src, old_start):  # the unaffected cells before c, moved whole
-            items2[u + shift] = cell_items[u]
-            if carry:
-                slots2[u + shift] = slot_items[u]
-        for cc in range(prev, c):
-            cell_start[cc] += shift
+        if shift != 0:  # the unaffected cells before c, moved whole
+            _carry_run(cell_items, items2, slot_items, slots2, carry, src, old_start, shift)
+            cells[nr] = src + shift
+            cells[nr + 1] = old_start + shift
+            nr += 2
+            for cc in range(prev, c):
+                cell_start[cc] += shift
         out += old_start - src
         cell_start[c] = out
+        cells[nr] = out
         t = old_start
         while True:  # merge the stayers and the arrivals of c, by index
             while t < old_end and cell_of[cell_items[t]] != c:
@@ -313,16 +368,20 @@ def merge_movers(cell_start: np.ndarray, cell_items: np.ndarray, cell_of: np.nda
                     slots2[out] = slot_items[t]
                 t += 1
             out += 1
+        cells[nr + 1] = out
+        nr += 2
         src = old_end
         prev = c + 1
-    shift = out - src
-    for u in range(src, cell_items.shape[0]):
-        items2[u + shift] = cell_items[u]
-        if carry:
-            slots2[u + shift] = slot_items[u]
-    for cc in range(prev, ncell + 1):
-        cell_start[cc] += shift
-    for u in range(cell_items.shape[0]):
-        cell_items[u] = items2[u]
-        if carry:
-            slot_items[u] = slots2[u]
+    shift = out - src  # 0: as many entries as before
+    if shift != 0:
+        _carry_run(cell_items, items2, slot_items, slots2, carry, src, cell_items.shape[0], shift)
+        cells[nr] = src + shift
+        cells[nr + 1] = cell_items.shape[0]
+        nr += 2
+        for cc in range(prev, ncell + 1):
+            cell_start[cc] += shift
+    for b in range(na, nr, 2):
+        for u in range(cells[b], cells[b + 1]):
+            cell_items[u] = items2[u]
+            if carry:
+                slot_items[u] = slots2[u]

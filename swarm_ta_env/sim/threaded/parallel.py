@@ -318,7 +318,9 @@ class Scratch(NamedTuple):
     (:mod:`swarm_ta_env.sim.threaded.space_order`) ``slot_of`` int32[N] (the identity until a
     run enters space order), and, only when made ``ordered`` (else empty), ``robot_of``,
     ``slot_items``, ``slot_cell``, ``slots2`` int32[N], ``need_robot`` int8[N] (zeros) and
-    ``tmp`` float64[N_MOTION, N]."""
+    ``tmp`` float64[N_MOTION, N]; ``stay`` int32[N] (zeros), each robot's (or, in space order,
+    slot's) first tick that the grid update must look at
+    (:func:`swarm_ta_env.sim.grid.update_grid`)."""
 
     need: np.ndarray
     rest: np.ndarray
@@ -337,6 +339,7 @@ class Scratch(NamedTuple):
     slots2: np.ndarray
     need_robot: np.ndarray
     tmp: np.ndarray
+    stay: np.ndarray
 
 
 @njit(cache=True, _nrt=True)
@@ -353,7 +356,8 @@ def make_scratch(n: int, n_threads: int, ordered: bool) -> Scratch:
                    np.zeros(8, dtype=np.int64), np.arange(n).astype(np.int32),
                    np.empty(m, dtype=np.int32), np.empty(m, dtype=np.int32),
                    np.empty(m, dtype=np.int32), np.empty(m, dtype=np.int32),
-                   np.zeros(m, dtype=np.int8), np.empty((N_MOTION, m)))
+                   np.zeros(m, dtype=np.int8), np.empty((N_MOTION, m)),
+                   np.zeros(n, dtype=np.int32))
 
 
 @njit(cache=True, _nrt=True)

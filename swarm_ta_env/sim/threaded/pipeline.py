@@ -145,10 +145,10 @@ def _regrid_task(t: int, robots: Robots, fires: np.ndarray, rng: np.ndarray, gri
     elif steps and ordered:
         motion_draws_slots(robots, p, grid, rng, w.need_robot, w.slot_of)
         update_grid_slots(robots, p, grid, w.slot_of, w.robot_of, w.slot_items, w.slot_cell,
-                          w.movers, w.old_cells, w.cells, w.items2, w.slots2)
+                          w.movers, w.old_cells, w.cells, w.items2, w.slots2, w.stay, tick + 1)
     elif steps:
         motion_draws_all(robots, p, grid, rng, w.need)
-        update_grid(robots, p, grid, w.movers, w.old_cells, w.cells, w.items2)
+        update_grid(robots, p, grid, w.movers, w.old_cells, w.cells, w.items2, w.stay, tick + 1)
 
 
 @njit(cache=True, parallel=True, _nrt=True)
@@ -210,7 +210,8 @@ def run_ticks_par(s: EnvState, p: Params, land: Landscape, t0: int, t1: int, pol
     n_chunks = w.bufs.shape[0]
     mgrid = Grid(g.start, w.slot_items, g.cell_of, g.buf, g.x, g.y) if ordered else g
     if ordered:
-        enter_space_order(r, g, w.slot_of, w.robot_of, w.slot_items, w.slot_cell, w.tmp, n_chunks)
+        enter_space_order(r, g, w.slot_of, w.robot_of, w.slot_items, w.slot_cell, w.tmp, n_chunks,
+                          w.stay)
         _begin_ordered(s, p, land, t0, w, mgrid)
     else:
         begin_steps(s, p, land, t0, w)
@@ -225,7 +226,7 @@ def run_ticks_par(s: EnvState, p: Params, land: Landscape, t0: int, t1: int, pol
             _positions_and_countdown(r, g, p, k + 1, s.fires, n_chunks, w, ordered)
             since += 1
             if ordered and since >= sort_every:
-                resort(r, g, w.slot_of, w.robot_of, w.slot_items, w.slot_cell, w.tmp, n_chunks)
+                resort(r, g, w.slot_of, w.robot_of, w.slot_items, w.slot_cell, w.tmp, n_chunks, w.stay)
                 since = 0
             fire_and_measure(s, p, land, k + 1, w, True)
     if ordered:

@@ -32,7 +32,7 @@ from __future__ import annotations
 import numpy as np
 from numba import njit, prange
 
-from swarm_ta_env.sim.grid import cell_index, count_sort_cells, merge_movers
+from swarm_ta_env.sim.grid import cell_index, cell_stay, count_sort_cells, merge_movers
 from swarm_ta_env.sim.kernels import NO_DRAW, motion_arrays, motion_draw
 from swarm_ta_env.sim.state import Grid, Params, Robots
 
@@ -113,24 +113,26 @@ def _slots_from_grid(g: Grid, slot_of: np.ndarray, robot_of: np.ndarray, slot_it
 
 @njit(cache=True, _nrt=True)
 def resort(r: Robots, g: Grid, slot_of: np.ndarray, robot_of: np.ndarray, slot_items: np.ndarray,
-           slot_cell: np.ndarray, tmp: np.ndarray, n_chunks: int) -> None:
+           slot_cell: np.ndarray, tmp: np.ndarray, n_chunks: int, stay: np.ndarray) -> None:
     """Re-sort the slots into the grid's current cell order (the grid and ``slot_items`` must
-    be current: after :func:`copy_positions_slots`)."""
+    be current: after :func:`copy_positions_slots`). The slots' cell horizons ``stay``
+    (:func:`update_grid_slots`) are cleared: the next grid update looks at every slot."""
     _permute_motion(r, slot_items, tmp, n_chunks)
     _slots_from_grid(g, slot_of, robot_of, slot_items, slot_cell)
+    stay[:] = 0
 
 
 @njit(cache=True, _nrt=True)
 def enter_space_order(r: Robots, g: Grid, slot_of: np.ndarray, robot_of: np.ndarray,
                       slot_items: np.ndarray, slot_cell: np.ndarray, tmp: np.ndarray,
-                      n_chunks: int) -> None:
+                      n_chunks: int, stay: np.ndarray) -> None:
     """Motion fields from index order into the grid's cell order (the grid must be a
     consistent one: ``items`` and ``cell_of`` of one build; any such grid will do). (``ahead``
     too, though every motion step writes it before reading it.)"""
     items = g.items
     for t in range(items.shape[0]):  # index order = slots numbered by robot
         slot_items[t] = items[t]
-    resort(r, g, slot_of, robot_of, slot_items, slot_cell, tmp, n_chunks)
+    resort(r, g, slot_of, robot_of, slot_items, slot_cell, tmp, n_chunks, stay)
 
 
 @njit(cache=True, _nrt=True)
@@ -184,17 +186,25 @@ def rebuild_grid_slots(r: Robots, p: Params, g: Grid, slot_of: np.ndarray, robot
 def update_grid_slots(r: Robots, p: Params, g: Grid, slot_of: np.ndarray, robot_of: np.ndarray,
                       slot_items: np.ndarray, slot_cell: np.ndarray, movers: np.ndarray,
                       old_cells: np.ndarray, cells: np.ndarray, items2: np.ndarray,
-                      slots2: np.ndarray) -> None:
+                      slots2: np.ndarray, stay: np.ndarray, tick: int) -> None:
     """:func:`swarm_ta_env.sim.grid.update_grid` from positions in slot order: the same
     ``start``, ``items`` and ``cell_of``, bit for bit, and ``slot_items`` kept beside ``items``
     (``slots2``: int32[N] scratch). The movers are found slot by slot and put in (new cell,
     robot) order before the merge (found in slot order they are nearly in cell order already,
-    so the insertion sort is short)."""
+    so the insertion sort is short). ``stay`` (per slot, or empty) and ``tick``: as
+    :func:`~swarm_ta_env.sim.grid.update_grid`'s, so most slots are passed over without
+    computing their cell."""
     px, py, cell_of = r.pos_x, r.pos_y, g.cell_of
     n = px.shape[0]
     nm = 0
+    horizon = stay.shape[0] > 0
     for s in range(n):
-        c = cell_index(p, px[s], py[s])
+        if horizon:
+            if tick < stay[s]:
+                continue
+            c, stay[s] = cell_stay(p, px[s], py[s], tick)
+        else:
+            c = cell_index(p, px[s], py[s])
         if c != slot_cell[s]:
             i = robot_of[s]
             movers[nm] = i

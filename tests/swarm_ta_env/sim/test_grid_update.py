@@ -18,10 +18,11 @@ from tests.grid_kernels import GRID, build_env0
 
 
 @njit(_nrt=False)
-def _update(arrays, movers, old_cells, cells, items2):
+def _update(arrays, movers, old_cells, cells, items2, stay):
     st = BatchArrays(*arrays)
     s = env_of(st, 0)
-    update_grid(s.robots, params_of(st.params[0]), s.grid, movers, old_cells, cells, items2)
+    update_grid(s.robots, params_of(st.params[0]), s.grid, movers, old_cells, cells, items2,
+                stay, 0)
     copy_positions(s.robots, s.grid, 0, s.grid.items.shape[0])
 
 
@@ -39,7 +40,7 @@ def _check(engine: SwarmEngine, move) -> int:
     move(st.robots[0, L.POS_X], st.robots[0, L.POS_Y])
     n = engine.n_robots
     scratch = (np.zeros(n, np.int32), np.zeros(n, np.int32), np.zeros(2 * n, np.int32),
-               np.zeros(n, np.int32))
+               np.zeros(n, np.int32), np.empty(0, np.int32))  # no cell horizons: every robot looked at
     _update(st.arrays(), *scratch)
     got = {k: getattr(st, k).copy() for k in GRID}
     build_env0(st.arrays())

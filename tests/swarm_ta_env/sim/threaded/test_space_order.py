@@ -176,7 +176,10 @@ def test_slots_are_the_grid_cell_order_and_leaving_restores_index_order():
     g = Grid(s.cell_start[0], s.cell_items[0], s.cell_of[0], s.buf[0], s.cell_x[0], s.cell_y[0])
     n = world.n_robots
     slot_of, robot_of, slot_items, slot_cell = (np.empty(n, dtype=np.int32) for _ in range(4))
-    enter_space_order(r, g, slot_of, robot_of, slot_items, slot_cell, np.empty((N_MOTION, n)), 2)
+    stay = np.full(n, 7, dtype=np.int32)  # horizons of slots that are about to be renumbered
+    enter_space_order(r, g, slot_of, robot_of, slot_items, slot_cell, np.empty((N_MOTION, n)), 2,
+                      stay)
+    assert not stay.any()  # cleared: the next grid update looks at every slot
     p = params_of.py_func(s.params[0])
     cells = np.array([cell_index.py_func(p, x, y) for x, y in zip(block[L.POS_X], block[L.POS_Y],
                                                                  strict=True)])
