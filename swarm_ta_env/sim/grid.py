@@ -53,6 +53,20 @@ def cell_stay(p: Params, x: float, y: float, tick: int) -> tuple[int, int]:
 
 
 @njit(cache=True, inline="always", _nrt=False)
+def cell_if_due(p: Params, px: np.ndarray, py: np.ndarray, stay: np.ndarray, k: int,
+                tick: int) -> int:
+    """The cell of entry k of the positions ``px``, ``py`` (robot or slot k) at tick ``tick``,
+    or -1 when its horizon ``stay[k]`` (:func:`cell_stay`, renewed here) says it cannot have
+    left its cell yet; with an empty ``stay``, always its cell."""
+    if stay.shape[0] == 0:
+        return cell_index(p, px[k], py[k])
+    if tick < stay[k]:
+        return -1
+    c, stay[k] = cell_stay(p, px[k], py[k], tick)
+    return c
+
+
+@njit(cache=True, inline="always", _nrt=False)
 def sort_ascending(a: np.ndarray, n: int) -> None:
     """Sort a[:n] in place, ascending (insertion sort: the lists here are short)."""
     for u in range(1, n):
@@ -256,15 +270,9 @@ def update_grid(r: Robots, p: Params, g: Grid, movers: np.ndarray, old_cells: np
     n = cell_of.shape[0]
     ncell = p.ncx * p.ncx
     nm = 0
-    horizon = stay.shape[0] > 0
     for i in range(n):  # movers in index order
-        if horizon:
-            if tick < stay[i]:
-                continue
-            c, stay[i] = cell_stay(p, px[i], py[i], tick)
-        else:
-            c = cell_index(p, px[i], py[i])
-        if c != cell_of[i]:
+        c = cell_if_due(p, px, py, stay, i, tick)
+        if c >= 0 and c != cell_of[i]:
             movers[nm] = i
             old_cells[nm] = cell_of[i]
             cell_of[i] = c

@@ -32,7 +32,7 @@ from __future__ import annotations
 import numpy as np
 from numba import njit, prange
 
-from swarm_ta_env.sim.grid import cell_index, cell_stay, count_sort_cells, merge_movers
+from swarm_ta_env.sim.grid import cell_if_due, cell_index, count_sort_cells, merge_movers
 from swarm_ta_env.sim.kernels import NO_DRAW, motion_arrays, motion_draw
 from swarm_ta_env.sim.state import Grid, Params, Robots
 
@@ -197,15 +197,9 @@ def update_grid_slots(r: Robots, p: Params, g: Grid, slot_of: np.ndarray, robot_
     px, py, cell_of = r.pos_x, r.pos_y, g.cell_of
     n = px.shape[0]
     nm = 0
-    horizon = stay.shape[0] > 0
     for s in range(n):
-        if horizon:
-            if tick < stay[s]:
-                continue
-            c, stay[s] = cell_stay(p, px[s], py[s], tick)
-        else:
-            c = cell_index(p, px[s], py[s])
-        if c != slot_cell[s]:
+        c = cell_if_due(p, px, py, stay, s, tick)
+        if c >= 0 and c != slot_cell[s]:
             i = robot_of[s]
             movers[nm] = i
             old_cells[nm] = slot_cell[s]
