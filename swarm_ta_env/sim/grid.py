@@ -16,10 +16,17 @@ from swarm_ta_env.sim.state import Grid, Params, Robots
 
 
 @njit(cache=True, inline="always", _nrt=False)
+def cell_xy(p: Params, x: float, y: float) -> tuple[int, int]:
+    """The grid column and row of position (x, y) m (the last ones take the arena's far edges)."""
+    ncx = p.ncx
+    return min(int(x / p.cell_w), ncx - 1), min(int(y / p.cell_w), ncx - 1)
+
+
+@njit(cache=True, inline="always", _nrt=False)
 def cell_index(p: Params, x: float, y: float) -> int:
     """The grid cell of position (x, y) m, as :func:`build_grid` assigns it."""
-    ncx = p.ncx
-    return min(int(x / p.cell_w), ncx - 1) * ncx + min(int(y / p.cell_w), ncx - 1)
+    ix, iy = cell_xy(p, x, y)
+    return ix * p.ncx + iy
 
 
 STAY_MARGIN = 1e-9
@@ -39,11 +46,9 @@ def cell_stay(p: Params, x: float, y: float, tick: int) -> tuple[int, int]:
     a TURN does not move), so from its distance d to the nearest edge of its cell it stays
     in it for at least ``floor((d - margin) / step) - 1`` more ticks (:data:`STAY_MARGIN`).
     ``tick + 1`` when it may leave at once; :data:`STAY_NEVER` when robots do not move."""
-    ncx = p.ncx
     w = p.cell_w
-    ix = min(int(x / w), ncx - 1)
-    iy = min(int(y / w), ncx - 1)
-    c = ix * ncx + iy
+    ix, iy = cell_xy(p, x, y)
+    c = ix * p.ncx + iy
     step = p.speed * p.dt
     if step <= 0.0:
         return c, STAY_NEVER
@@ -57,9 +62,7 @@ def cell_if_due(p: Params, px: np.ndarray, py: np.ndarray, stay: np.ndarray, k: 
                 tick: int) -> int:
     """The cell of entry k of the positions ``px``, ``py`` (robot or slot k) at tick ``tick``,
     or -1 when its horizon ``stay[k]`` (:func:`cell_stay`, renewed here) says it cannot have
-    left its cell yet; with an empty ``stay``, always its cell."""
-    if stay.shape[0] == 0:
-        return cell_index(p, px[k], py[k])
+    left its cell yet (a zero horizon: look now)."""
     if tick < stay[k]:
         return -1
     c, stay[k] = cell_stay(p, px[k], py[k], tick)
@@ -261,10 +264,10 @@ def update_grid(r: Robots, p: Params, g: Grid, movers: np.ndarray, old_cells: np
     positions ``x``, ``y`` (:func:`copy_positions`). The unaffected runs of ``items`` are
     copied whole; only the cells a robot left or entered are merged, keeping index order. Falls back to
     :func:`build_grid` when many robots moved. Scratch: ``movers``, ``old_cells``, ``items2``
-    int32[N], ``cells`` int32[2 N] (:func:`merge_movers`). ``stay`` int32[N] (or empty: every
-    robot is looked at): robot i cannot have left its cell before tick ``stay[i]``
-    (:func:`cell_stay`; zeros at the start of a run), kept up to date here for the positions of
-    tick ``tick``."""
+    int32[N], ``cells`` int32[2 N] (:func:`merge_movers`). ``stay`` int32[N]: robot i cannot
+    have left its cell before tick ``stay[i]`` (:func:`cell_stay`; zeros at the start of a run,
+    or after robots were placed by hand), kept up to date here for the positions of tick
+    ``tick``."""
     cell_start, cell_items, cell_of = g.start, g.items, g.cell_of
     px, py = r.pos_x, r.pos_y
     n = cell_of.shape[0]

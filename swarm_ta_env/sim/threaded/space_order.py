@@ -191,7 +191,7 @@ def update_grid_slots(r: Robots, p: Params, g: Grid, slot_of: np.ndarray, robot_
     ``start``, ``items`` and ``cell_of``, bit for bit, and ``slot_items`` kept beside ``items``
     (``slots2``: int32[N] scratch). The movers are found slot by slot and put in (new cell,
     robot) order before the merge (found in slot order they are nearly in cell order already,
-    so the insertion sort is short). ``stay`` (per slot, or empty) and ``tick``: as
+    so the insertion sort is short). ``stay`` (per slot) and ``tick``: as
     :func:`~swarm_ta_env.sim.grid.update_grid`'s, so most slots are passed over without
     computing their cell."""
     px, py, cell_of = r.pos_x, r.pos_y, g.cell_of

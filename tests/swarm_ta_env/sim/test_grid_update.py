@@ -40,7 +40,7 @@ def _check(engine: SwarmEngine, move) -> int:
     move(st.robots[0, L.POS_X], st.robots[0, L.POS_Y])
     n = engine.n_robots
     scratch = (np.zeros(n, np.int32), np.zeros(n, np.int32), np.zeros(2 * n, np.int32),
-               np.zeros(n, np.int32), np.empty(0, np.int32))  # no cell horizons: every robot looked at
+               np.zeros(n, np.int32), np.zeros(n, np.int32))  # zero horizons: every robot looked at
     _update(st.arrays(), *scratch)
     got = {k: getattr(st, k).copy() for k in GRID}
     build_env0(st.arrays())
